@@ -1,0 +1,49 @@
+"""Goal-conditioned manipulation tasks as dm_control composer tasks.
+
+`load(name, seed)` builds a registered task as a `composer.Environment`; `ALL` lists the names.
+"""
+
+from typing import Optional
+
+from dm_control import composer
+
+from tasks import fetch  # noqa: F401  (registers the Fetch tasks)
+from tasks.common import registry
+
+ALL = registry.names()
+TAGS = registry.tags()
+names_by_tag = registry.names_by_tag
+
+
+def make_task(name: str, **kwargs):
+    """Builds the registered task `name` (a `GoalTask`) with keyword overrides.
+
+    Raises:
+        ValueError: unknown name (the message lists close matches) or a bad setting.
+    """
+    constructor = registry.constructor(name)
+    try:
+        return constructor(**kwargs)
+    except TypeError as error:
+        raise ValueError(f"bad settings for task {name!r}: {error}") from None
+
+
+def load(name: str, seed: Optional[int] = None, **kwargs) -> composer.Environment:
+    """Builds task `name` as a composer environment with dict observations.
+
+    Args:
+        name: a name from `ALL`.
+        seed: seeds composer's `random_state` (object starts and goals).
+        **kwargs: task settings, e.g. `reward_type="dense"` or `prop=MyProp()`.
+
+    Raises:
+        ValueError: unknown name (the message lists close matches) or a bad setting.
+    """
+    task = make_task(name, **kwargs)
+    return composer.Environment(
+        task,
+        time_limit=task.time_limit,
+        random_state=seed,
+        strip_singleton_obs_buffer_dim=True,
+        raise_exception_on_physics_error=True,
+    )

@@ -1,0 +1,115 @@
+"""GoalTask: the goal-conditioned contract every task of the project follows.
+
+A GoalTask owns its MJCF model, its episode initialisation and its goal sampling (the goal is
+written into the simulation state, on a mocap marker), and routes the per-step logic through
+two pure array functions, `apply_action(data, action)` and `observe(data)`, that the batched
+environment calls too.
+"""
+
+import abc
+
+import mujoco
+import numpy as np
+from dm_control import composer
+from dm_control.composer.observation import observable
+from dm_env import specs
+
+from tasks.common import kernels
+from tasks.common.goals import GoalSpec
+
+OBSERVATION_KEYS = ("observation", "achieved_goal", "desired_goal")
+
+
+class GoalTask(composer.Task, abc.ABC):
+    """A composer task with a fixed episode length and goal-conditioned observations.
+
+    Subclasses build their entities in `__init__` (then call `_init_goal_task`), resolve the
+    model's indices in `after_compile`, and implement `apply_action`, `observe` and
+    `initialize_episode`.
+    """
+
+    def _init_goal_task(
+        self, *, episode_length: int, control_timestep: float, physics_timestep: float
+    ):
+        if int(episode_length) != episode_length or episode_length < 1:
+            raise ValueError(f"episode_length must be a positive integer, got {episode_length}")
+        self._episode_length = int(episode_length)
+        self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics_timestep)
+        self._cache = None
+        self._task_observables = {}
+        for key in OBSERVATION_KEYS + ("is_success",):
+            obs = observable.Generic(self._make_reader(key))
+            obs.enabled = True
+            self._task_observables[key] = obs
+
+    # --- the contract --------------------------------------------------------------------
+
+    @property
+    @abc.abstractmethod
+    def goal_spec(self) -> GoalSpec:
+        """What agents know about this task (valid after construction)."""
+
+    @abc.abstractmethod
+    def apply_action(self, data, action: np.ndarray) -> None:
+        """Writes a validated action `[..., action_dim]` into `data`'s controls and mocaps."""
+
+    @abc.abstractmethod
+    def observe(self, data):
+        """Returns `(observation, achieved_goal, desired_goal)` arrays `[..., dim]` from `data`."""
+
+    # --- shared behaviour ----------------------------------------------------------------
+
+    @property
+    def episode_length(self) -> int:
+        return self._episode_length
+
+    @property
+    def time_limit(self) -> float:
+        """A limit half a step past the last step, so float error never adds or drops one."""
+        return (self._episode_length - 0.5) * self.control_timestep
+
+    @property
+    def task_observables(self):
+        return self._task_observables
+
+    def action_spec(self, physics):
+        dim = self.goal_spec.action_dim
+        return specs.BoundedArray((dim,), np.float64, -np.ones(dim), np.ones(dim), name="action")
+
+    def _observed(self, physics):
+        if self._cache is None:
+            observation, achieved, desired = self.observe(physics.data)
+            success = self.goal_spec.success_fn(achieved, desired)
+            self._cache = {
+                "observation": observation,
+                "achieved_goal": achieved,
+                "desired_goal": desired,
+                "is_success": np.asarray(success, np.float64),
+            }
+        return self._cache
+
+    def _make_reader(self, key):
+        return lambda physics: self._observed(physics)[key].copy()
+
+    def initialize_episode(self, physics, random_state):
+        self._cache = None
+
+    def before_step(self, physics, action, random_state):
+        action = kernels.validate_action(action, self.goal_spec.action_dim)
+        self._cache = None
+        self.apply_action(physics.data, action)
+        # Composer's legacy stepping starts each substep with mj_step2, reusing the position
+        # stage of the previous step; recompute it so the first substep sees the new mocap
+        # targets, exactly as a plain mj_step (and mujoco.batch) does.
+        mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
+
+    def after_step(self, physics, random_state):
+        self._cache = None
+
+    def get_reward(self, physics):
+        observed = self._observed(physics)
+        return float(self.goal_spec.reward_fn(observed["achieved_goal"], observed["desired_goal"]))
+
+    def get_discount(self, physics):
+        # Episodes end at the time limit only: never cut the bootstrap.
+        return 1.0

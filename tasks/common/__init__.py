@@ -1,0 +1,1 @@
+"""Shared pieces of the tasks: assets, registry, goal functions and per-step kernels."""

@@ -1,0 +1,177 @@
+"""Per-step task logic as pure array functions over named MuJoCo fields.
+
+A `data` argument is anything with MjData's field names as attributes (`qpos`, `xpos`,
+`site_xpos`, `mocap_pos`, `ctrl`, `sensordata`, ...): one simulation's `MjData` (arrays such as
+`[nbody, 3]`) or the live `[num_envs, nbody, 3]` arrays bound from a `mujoco.batch.Batch`.
+Every function indexes with a leading `...`, so the composer task and `BatchedGoalEnv` call the
+very same code. Indices are resolved once per compiled model into a frozen layout.
+"""
+
+import dataclasses
+
+import numpy as np
+
+# The gripper always points down: 90 degrees about world y, quat (1, 0, 1, 0) normalised.
+GRIPPER_DOWN_QUAT = np.array([1.0, 0.0, 1.0, 0.0]) / np.sqrt(2.0)
+# One unit of action moves the mocap target 5 cm per control step (robot-facts A6).
+POSITION_ACTION_SCALE = 0.05
+# Finger servo targets are clamped to the actuators' control range (robot-facts A6).
+FINGER_CTRL_RANGE = (0.0, 0.2)
+
+
+def validate_action(action, action_dim: int, batch_shape: tuple[int, ...] = ()) -> np.ndarray:
+    """Checks an action's shape and values and clips it to [-1, 1].
+
+    Args:
+        action: array-like of shape `batch_shape + (action_dim,)`.
+        action_dim: expected length of the last axis.
+        batch_shape: expected leading shape (`()` for one environment).
+
+    Returns:
+        The clipped action as float64 (MuJoCo's number type).
+
+    Raises:
+        ValueError: wrong shape, or any NaN or infinite entry.
+    """
+    array = np.asarray(action, dtype=np.float64)
+    expected = tuple(batch_shape) + (action_dim,)
+    if array.shape != expected:
+        raise ValueError(f"action has shape {array.shape}, expected {expected}")
+    finite = np.isfinite(array)
+    if not finite.all():
+        bad = np.argwhere(~finite.reshape(-1, action_dim).all(axis=-1)).ravel()
+        where = f" (environments {bad.tolist()[:10]})" if batch_shape else ""
+        raise ValueError(f"action contains NaN or infinite values{where}: {array[~finite][:4]}")
+    return np.clip(array, -1.0, 1.0)
+
+
+def mat2euler(xmat):
+    """Euler angles of rotation matrices, MuJoCo's rotating x-y-z convention.
+
+    Args:
+        xmat: [..., 9] row-major rotation matrices (MjData's `xmat` layout).
+
+    Returns:
+        [..., 3] angles (rad). Near gimbal lock the x angle is set to 0.
+    """
+    mat = np.asarray(xmat).reshape(xmat.shape[:-1] + (3, 3))
+    cy = np.hypot(mat[..., 2, 2], mat[..., 1, 2])
+    regular = cy > 1e-9
+    angle_z = np.where(
+        regular,
+        -np.arctan2(mat[..., 0, 1], mat[..., 0, 0]),
+        -np.arctan2(-mat[..., 1, 0], mat[..., 1, 1]),
+    )
+    angle_y = -np.arctan2(-mat[..., 0, 2], cy)
+    angle_x = np.where(regular, -np.arctan2(mat[..., 1, 2], mat[..., 2, 2]), 0.0)
+    return np.stack([angle_x, angle_y, angle_z], axis=-1)
+
+
+@dataclasses.dataclass(frozen=True)
+class FetchLayout:
+    """Indices of everything the Fetch per-step logic reads or writes, for one compiled model.
+
+    Attributes:
+        gripper_body: body id of the gripper link (the weld's second body).
+        gripper_mocap: mocap index of the body welded to the gripper.
+        target_mocap: mocap index of the goal marker (the desired goal lives in the state).
+        grip_site: site id of the grip point between the fingers.
+        finger_qpos: qpos addresses of the right and left finger joints.
+        finger_dof: dof addresses of the same joints.
+        finger_actuators: actuator ids of the right and left finger servos.
+        grip_linvel: sensordata address of the grip site's world linear velocity (3).
+        object_body: body id of the object frame, or -1 without an object.
+        object_linvel: sensordata address of the object's world linear velocity (3), or -1.
+        object_angvel: sensordata address of the object's world angular velocity (3), or -1.
+        block_gripper: whether the fingers are held closed (action[3] ignored).
+        control_timestep: seconds per control step; velocities are reported per step.
+    """
+
+    gripper_body: int
+    gripper_mocap: int
+    target_mocap: int
+    grip_site: int
+    finger_qpos: tuple[int, int]
+    finger_dof: tuple[int, int]
+    finger_actuators: tuple[int, int]
+    grip_linvel: int
+    object_body: int
+    object_linvel: int
+    object_angvel: int
+    block_gripper: bool
+    control_timestep: float
+
+    @property
+    def has_object(self) -> bool:
+        return self.object_body >= 0
+
+    @property
+    def observation_dim(self) -> int:
+        return 25 if self.has_object else 10
+
+
+def fetch_apply_action(data, layout: FetchLayout, action: np.ndarray) -> None:
+    """Turns a validated action into mocap and finger targets, in place.
+
+    The mocap target restarts from the gripper's current pose every step, so the weld never
+    accumulates error (robot-facts A6).
+
+    Args:
+        data: MjData-like fields, leading batch axes allowed.
+        layout: indices for the compiled model.
+        action: [..., 4] in [-1, 1]: xyz displacement (x 5 cm) and finger opening.
+    """
+    gripper_pos = data.xpos[..., layout.gripper_body, :]
+    data.mocap_pos[..., layout.gripper_mocap, :] = gripper_pos + POSITION_ACTION_SCALE * action[..., :3]
+    data.mocap_quat[..., layout.gripper_mocap, :] = GRIPPER_DOWN_QUAT
+    fingers = list(layout.finger_actuators)
+    if layout.block_gripper:
+        data.ctrl[..., fingers] = 0.0
+    else:
+        finger_pos = data.qpos[..., list(layout.finger_qpos)]
+        data.ctrl[..., fingers] = np.clip(finger_pos + action[..., 3:4], *FINGER_CTRL_RANGE)
+
+
+def fetch_observe(data, layout: FetchLayout):
+    """Reads the observation, achieved goal and desired goal.
+
+    Observation order (robot-facts A9; velocities are displacements per control step):
+    with an object, grip_pos 3, object_pos 3, object_rel_pos 3, gripper_state 2,
+    object_rot 3 (Euler), object_velp 3 (relative to the grip), object_velr 3, grip_velp 3,
+    gripper_vel 2 (25); without, grip_pos 3, gripper_state 2, grip_velp 3, gripper_vel 2 (10).
+
+    Args:
+        data: MjData-like fields with position and velocity stages current.
+        layout: indices for the compiled model.
+
+    Returns:
+        `(observation [..., 25 or 10], achieved_goal [..., 3], desired_goal [..., 3])`, float64.
+    """
+    dt = layout.control_timestep
+    grip_pos = data.site_xpos[..., layout.grip_site, :]
+    grip_velp = data.sensordata[..., layout.grip_linvel : layout.grip_linvel + 3] * dt
+    gripper_state = data.qpos[..., list(layout.finger_qpos)]
+    gripper_vel = data.qvel[..., list(layout.finger_dof)] * dt
+    desired_goal = data.mocap_pos[..., layout.target_mocap, :].copy()
+    if not layout.has_object:
+        observation = np.concatenate([grip_pos, gripper_state, grip_velp, gripper_vel], axis=-1)
+        return observation, grip_pos.copy(), desired_goal
+    object_pos = data.xpos[..., layout.object_body, :]
+    object_rot = mat2euler(data.xmat[..., layout.object_body, :])
+    object_velp = data.sensordata[..., layout.object_linvel : layout.object_linvel + 3] * dt
+    object_velr = data.sensordata[..., layout.object_angvel : layout.object_angvel + 3] * dt
+    observation = np.concatenate(
+        [
+            grip_pos,
+            object_pos,
+            object_pos - grip_pos,
+            gripper_state,
+            object_rot,
+            object_velp - grip_velp,
+            object_velr,
+            grip_velp,
+            gripper_vel,
+        ],
+        axis=-1,
+    )
+    return observation, object_pos.copy(), desired_goal

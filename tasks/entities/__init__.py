@@ -1,0 +1,1 @@
+"""Composer entities: arenas, props and robots."""

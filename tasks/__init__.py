@@ -3,12 +3,19 @@
 `load(name, seed)` builds a registered task as a `composer.Environment`; `ALL` lists the names.
 """
 
+import os
 from typing import Optional
 
-from dm_control import composer
+# Off-screen rendering through Mesa's EGL unless the user chose a backend; dm_control reads
+# this when it is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
+if os.environ["MUJOCO_GL"] == "egl":
+    os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
-from tasks import fetch  # noqa: F401  (registers the Fetch tasks)
-from tasks.common import registry
+from dm_control import composer  # noqa: E402
+
+from tasks import fetch  # noqa: E402, F401  (registers the Fetch tasks)
+from tasks.common import registry  # noqa: E402
 
 ALL = registry.names()
 TAGS = registry.tags()

@@ -30,7 +30,10 @@
          look-at (1.3, 0.75, 0.55); position and axes derived from those four numbers. -->
     <camera name="front" pos="2.9231 -1.0527 1.1548" xyaxes="0.7431 0.6691 0 -0.1619 0.1798 0.9703"
             fovy="45"/>
-    <camera name="top" pos="1.3 0.75 1.75" xyaxes="0 -1 0 1 0 0" fovy="45"/>
+    <!-- A closer view of the table for videos: distance 1.1, azimuth 150, elevation -25. -->
+    <camera name="close" pos="2.1634 0.2515 0.9649" xyaxes="0.5 0.866 0 -0.366 0.2113 0.9063"
+            fovy="45"/>
+    <camera name="top" pos="1.3 0.75 1.25" xyaxes="0 -1 0 1 0 0" fovy="50"/>
     <camera name="side" pos="1.3 -0.6 0.75" xyaxes="1 0 0 0 0.15 1" fovy="45"/>
   </worldbody>
 </mujoco>

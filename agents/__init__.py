@@ -1,0 +1,1 @@
+"""Agents: scripted controllers, DDPG + HER and the CVAE guidance, in JAX."""

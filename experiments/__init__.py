@@ -1,0 +1,1 @@
+"""Experiment entry points: training, evaluation, plots, rendering and benchmarks."""

@@ -1,0 +1,92 @@
+"""Renders episodes of a task off-screen to an MP4 (and a PNG frame).
+
+    python -m experiments.render --task fetch_pick_and_place --policy scripted --out pnp.mp4
+"""
+
+import dataclasses
+import pathlib
+from typing import Literal, Optional
+
+from experiments.rendering import check_rendering, ensure_gl_backend, write_png, write_video
+
+ensure_gl_backend()
+
+import numpy as np  # noqa: E402
+import tyro  # noqa: E402
+
+import tasks  # noqa: E402
+from tasks.adapter import GoalEnv  # noqa: E402
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class RenderConfig:
+    """Settings of a rendering run."""
+
+    task: str = "fetch_pick_and_place"
+    """Registered task name (see tasks.ALL)."""
+    policy: Literal["scripted", "zero", "random"] = "scripted"
+    """Who acts: the task's scripted controller, zero actions, or uniform random actions."""
+    out: pathlib.Path = pathlib.Path("runs/render/episode.mp4")
+    """Output MP4 path; a PNG of the middle frame is written beside it."""
+    episodes: int = 2
+    """Number of episodes, one after another in the video."""
+    seed: int = 0
+    """Seed of the task (object starts and goals) and of random actions."""
+    camera: str = "front"
+    """Camera name in the scene: front, top or side."""
+    width: int = 640
+    """Frame width in pixels."""
+    height: int = 480
+    """Frame height in pixels."""
+    frame_png: Optional[pathlib.Path] = None
+    """Where to write a PNG frame (default: the video path with .png)."""
+
+
+def render_episodes(config: RenderConfig, policy=None) -> tuple[list[np.ndarray], list[float]]:
+    """Runs `config.episodes` episodes and returns their frames and final successes.
+
+    Args:
+        config: what to render.
+        policy: optional `GoalObservation -> action`; overrides `config.policy`.
+    """
+    if config.episodes < 1:
+        raise ValueError(f"episodes must be at least 1, got {config.episodes}")
+    if config.width < 16 or config.height < 16:
+        raise ValueError(f"frame size {config.width}x{config.height} is too small")
+    env = GoalEnv(tasks.load(config.task, seed=config.seed))
+    rng = np.random.default_rng(config.seed)
+    if policy is None:
+        if config.policy == "scripted":
+            from agents.scripted import scripted_policy
+
+            policy = scripted_policy(config.task)
+        elif config.policy == "zero":
+            policy = lambda _: np.zeros(env.goal_spec.action_dim)  # noqa: E731
+        else:
+            policy = lambda _: rng.uniform(-1, 1, env.goal_spec.action_dim)  # noqa: E731
+
+    def frame():
+        return env.render(config.height, config.width, config.camera)
+
+    frames, successes = [], []
+    for _ in range(config.episodes):
+        timestep = env.reset()
+        frames.append(check_rendering(frame))
+        while not timestep.last():
+            timestep = env.step(policy(timestep.observation))
+            frames.append(frame())
+        successes.append(env.is_success)
+    return frames, successes
+
+
+def main(config: RenderConfig) -> pathlib.Path:
+    frames, successes = render_episodes(config)
+    video = write_video(config.out, frames)
+    png = config.frame_png or config.out.with_suffix(".png")
+    write_png(png, frames[len(frames) // 2])
+    print(f"wrote {video} ({len(frames)} frames) and {png}; final success {successes}")
+    return video
+
+
+if __name__ == "__main__":
+    main(tyro.cli(RenderConfig))

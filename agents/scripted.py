@@ -5,7 +5,7 @@ positions from the Fetch observation layout (tasks/common/kernels.py) and return
 in [-1, 1]. `scripted_policy(name)` gives a policy that also accepts `[B, ...]` batches.
 """
 
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

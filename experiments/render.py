@@ -1,11 +1,11 @@
 """Renders episodes of a task off-screen to an MP4 (and a PNG frame).
 
-    python -m experiments.render --task fetch_pick_and_place --policy scripted --out pnp.mp4
+python -m experiments.render --task fetch_pick_and_place --policy scripted --out pnp.mp4
 """
 
 import dataclasses
 import pathlib
-from typing import Literal, Optional
+from typing import Literal
 
 from experiments.rendering import check_rendering, ensure_gl_backend, write_png, write_video
 
@@ -38,7 +38,7 @@ class RenderConfig:
     """Frame width in pixels."""
     height: int = 480
     """Frame height in pixels."""
-    frame_png: Optional[pathlib.Path] = None
+    frame_png: pathlib.Path | None = None
     """Where to write a PNG frame (default: the video path with .png)."""
 
 

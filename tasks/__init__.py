@@ -4,7 +4,6 @@
 """
 
 import os
-from typing import Optional
 
 # Off-screen rendering through Mesa's EGL unless the user chose a backend; dm_control reads
 # this when it is first imported.
@@ -35,7 +34,7 @@ def make_task(name: str, **kwargs):
         raise ValueError(f"bad settings for task {name!r}: {error}") from None
 
 
-def load(name: str, seed: Optional[int] = None, **kwargs) -> composer.Environment:
+def load(name: str, seed: int | None = None, **kwargs) -> composer.Environment:
     """Builds task `name` as a composer environment with dict observations.
 
     Args:
@@ -53,4 +52,8 @@ def load(name: str, seed: Optional[int] = None, **kwargs) -> composer.Environmen
         random_state=seed,
         strip_singleton_obs_buffer_dim=True,
         raise_exception_on_physics_error=True,
+        # The model never changes between episodes: compile (and settle the arm) once.
+        recompile_mjcf_every_episode=False,
+        # Plain mj_step per substep (GoalTask.after_step brings the derived fields up to date).
+        legacy_step=False,
     )

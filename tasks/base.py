@@ -98,12 +98,12 @@ class GoalTask(composer.Task, abc.ABC):
         action = kernels.validate_action(action, self.goal_spec.action_dim)
         self._cache = None
         self.apply_action(physics.data, action)
-        # Composer's legacy stepping starts each substep with mj_step2, reusing the position
-        # stage of the previous step; recompute it so the first substep sees the new mocap
-        # targets, exactly as a plain mj_step (and mujoco.batch) does.
-        mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
 
     def after_step(self, physics, random_state):
+        # The environment steps with plain mj_step (legacy_step=False), which leaves derived
+        # fields one substep behind; bring positions, velocities and sensors up to the new
+        # state, as mujoco.batch does with stage=mjSTAGE_VEL, so both paths observe alike.
+        mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
         self._cache = None
 
     def get_reward(self, physics):

@@ -6,8 +6,6 @@ task's own; each control step calls the task's `apply_action` and `observe` arra
 no per-copy Python. Stepping is bit-identical to the composer path (tests/test_batched.py).
 """
 
-from typing import Optional
-
 import mujoco
 import mujoco.batch
 import numpy as np
@@ -74,7 +72,7 @@ class BatchedGoalEnv:
         self,
         name: str,
         num_envs: int,
-        seed: Optional[int] = None,
+        seed: int | None = None,
         num_threads: int = 0,
         **task_kwargs,
     ):
@@ -93,8 +91,8 @@ class BatchedGoalEnv:
         self.data = _BatchFields(self._batch, KERNEL_FIELDS)
         self._substeps = self._task.physics_steps_per_control_step
         self._spec = self._task.goal_spec
-        self._step_count: Optional[int] = None
-        self._warnings = self._batch.warning[:, _DIVERGENCE_WARNINGS, 0].copy()
+        self._step_count: int | None = None
+        self._warnings = self._batch.warning[:, _DIVERGENCE_WARNINGS, 1].copy()
 
     # --- properties ----------------------------------------------------------------------
 
@@ -123,7 +121,7 @@ class BatchedGoalEnv:
         return self._model
 
     @property
-    def step_count(self) -> Optional[int]:
+    def step_count(self) -> int | None:
         """Steps taken in the current episode (None before the first reset)."""
         return self._step_count
 
@@ -147,7 +145,7 @@ class BatchedGoalEnv:
             mujoco.mj_getState(self._model, physics.data.ptr, states[index], STATE_SPEC)
         return states
 
-    def reset(self, initial_states: Optional[np.ndarray] = None) -> GoalObservation:
+    def reset(self, initial_states: np.ndarray | None = None) -> GoalObservation:
         """Starts a new episode in every copy.
 
         Args:
@@ -214,7 +212,7 @@ class BatchedGoalEnv:
         except mujoco.batch.SimulationError as error:
             self._step_count = None
             raise PhysicsDivergenceError(error.ids, str(error)) from error
-        warnings = self._batch.warning[:, _DIVERGENCE_WARNINGS, 0]
+        warnings = self._batch.warning[:, _DIVERGENCE_WARNINGS, 1]
         rose = warnings > self._warnings
         self._warnings = warnings.copy()
         if rose.any():

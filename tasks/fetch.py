@@ -6,7 +6,7 @@ robotics tasks (robot-facts A4-A9) on the project's own MJCF. The per-step logic
 """
 
 import dataclasses
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import mujoco
 import numpy as np
@@ -111,7 +111,7 @@ class FetchTask(GoalTask):
         target_range: float = 0.15,
         distance_threshold: float = 0.05,
         reward_type: str = "sparse",
-        prop: Optional[composer.Entity] = None,
+        prop: composer.Entity | None = None,
         episode_length: int = 50,
         min_object_distance: float = 0.1,
         air_probability: float = 0.5,
@@ -289,9 +289,7 @@ class FetchTask(GoalTask):
             block_gripper=self._block_gripper,
             control_timestep=self.control_timestep,
         )
-        self._object_qposadr = (
-            int(physics.bind(self._prop_joint).qposadr) if has_object else -1
-        )
+        self._object_qposadr = int(physics.bind(self._prop_joint).qposadr) if has_object else -1
         self._start = self._settle(physics)
 
     def _settle(self, physics):

@@ -5,17 +5,13 @@ batched `compute_reward(achieved_goal, desired_goal, info)` and truncation at th
 so Gymnasium code (Stable-Baselines3's HER among it) runs unchanged. Needs the `gym` extra.
 """
 
-from typing import Optional
-
 import numpy as np
 
 try:
     import gymnasium as gym
     from gymnasium import spaces
 except ImportError as error:  # pragma: no cover - exercised only without the extra
-    raise ImportError(
-        "tasks.gym_adapter needs gymnasium: pip install 'cvae-her[gym]'"
-    ) from error
+    raise ImportError("tasks.gym_adapter needs gymnasium: pip install 'cvae-her[gym]'") from error
 
 import tasks
 from tasks.adapter import GoalEnv
@@ -32,7 +28,7 @@ class GymGoalEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
 
-    def __init__(self, name: str, render_mode: Optional[str] = None, **task_kwargs):
+    def __init__(self, name: str, render_mode: str | None = None, **task_kwargs):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self._name = name
@@ -60,7 +56,7 @@ class GymGoalEnv(gym.Env):
             "desired_goal": goal_observation.desired_goal.astype(np.float64),
         }
 
-    def reset(self, *, seed: Optional[int] = None, options=None):
+    def reset(self, *, seed: int | None = None, options=None):
         super().reset(seed=seed)
         if seed is not None:
             self._env = GoalEnv(tasks.load(self._name, seed=seed, **self._task_kwargs))

@@ -7,7 +7,7 @@ broadcast over leading batch axes: `achieved_goal` and `desired_goal` are `[...,
 
 import dataclasses
 import functools
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 

@@ -122,7 +122,8 @@ def fetch_apply_action(data, layout: FetchLayout, action: np.ndarray) -> None:
         action: [..., 4] in [-1, 1]: xyz displacement (x 5 cm) and finger opening.
     """
     gripper_pos = data.xpos[..., layout.gripper_body, :]
-    data.mocap_pos[..., layout.gripper_mocap, :] = gripper_pos + POSITION_ACTION_SCALE * action[..., :3]
+    target = gripper_pos + POSITION_ACTION_SCALE * action[..., :3]
+    data.mocap_pos[..., layout.gripper_mocap, :] = target
     data.mocap_quat[..., layout.gripper_mocap, :] = GRIPPER_DOWN_QUAT
     fingers = list(layout.finger_actuators)
     if layout.block_gripper:

@@ -1,7 +1,7 @@
 """Registry of task constructors: names, tags and `load` with helpful errors."""
 
 import difflib
-from typing import Callable
+from collections.abc import Callable
 
 _CONSTRUCTORS: dict[str, Callable] = {}
 _TAGS: dict[str, set[str]] = {}

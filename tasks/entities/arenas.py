@@ -1,6 +1,6 @@
 """Arenas: the table-top scene of the Fetch tasks."""
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from dm_control import composer
 

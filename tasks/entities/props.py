@@ -4,7 +4,7 @@ Any free `composer.Entity` works as the object of a task; these are the ones the
 tasks use. Sizes, masses and frictions are constructor arguments.
 """
 
-from typing import Sequence
+from collections.abc import Sequence
 
 from dm_control import composer, mjcf
 

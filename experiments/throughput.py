@@ -119,18 +119,20 @@ def batched_rates(name: str, num_envs: int, num_threads: int, env_steps: int, re
             for action in actions:
                 env.step(action)
 
+    # The floor runs the same control pattern (mocap = gripper + random offset each step) with
+    # no task logic: raw mj_step of the same model on the same threads.
     floor = mujoco.batch.Batch(env.model, num_envs, num_threads)
     floor.state[...] = env.sample_initial_states(num_envs)
-    floor_mocap = floor.bind("mocap_pos")
+    floor_mocap, floor_xpos = floor.bind("mocap_pos"), floor.bind("xpos")
+    floor.forward()
     substeps = env.task.physics_steps_per_control_step
-    mocap = env.task.layout.gripper_mocap
-    start_mocap = floor_mocap[:, mocap].copy()
+    mocap, gripper = env.task.layout.gripper_mocap, env.task.layout.gripper_body
     offsets = _random_mocap_offsets(rng, (length, num_envs, 3))
 
     def run_floor():
         for _ in range(control_steps // length):
             for offset in offsets:
-                floor_mocap[:, mocap] = start_mocap + offset
+                floor_mocap[:, mocap] = floor_xpos[:, gripper] + offset
                 floor.step(nstep=substeps)
 
     count = control_steps * num_envs

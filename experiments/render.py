@@ -7,7 +7,12 @@ import dataclasses
 import pathlib
 from typing import Literal
 
-from experiments.rendering import check_rendering, ensure_gl_backend, write_png, write_video
+from experiments.rendering import (  # noqa: F401  (re-exported for callers)
+    check_rendering,
+    ensure_gl_backend,
+    write_png,
+    write_video,
+)
 
 ensure_gl_backend()
 

@@ -113,6 +113,11 @@ class BatchedGoalEnv:
         return self._task
 
     @property
+    def random_state(self) -> np.random.RandomState:
+        """The composer task's random state (start states and goals); save it to resume."""
+        return self._env.random_state
+
+    @property
     def batch(self) -> mujoco.batch.Batch:
         return self._batch
 

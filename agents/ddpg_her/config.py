@@ -1,0 +1,93 @@
+"""DDPG + HER settings, with the published defaults (../shared/reference/her-reference.md)."""
+
+import dataclasses
+from typing import Literal, Optional
+
+STRATEGIES = ("future", "final", "episode", "none")
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class DDPGConfig:
+    """DDPG + HER hyper-parameters (OpenAI baselines `her/experiment/config.py`)."""
+
+    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    """Hidden layer widths of the actor and the critic (ReLU)."""
+    actor_learning_rate: float = 1e-3
+    """Adam learning rate of the actor (pi_lr)."""
+    critic_learning_rate: float = 1e-3
+    """Adam learning rate of the critic (Q_lr)."""
+    polyak: float = 0.95
+    """Target <- polyak * target + (1 - polyak) * main, once per training cycle."""
+    action_l2: float = 1.0
+    """Weight of mean((pi / max_u)^2) in the actor loss."""
+    gamma: Optional[float] = None
+    """Discount; None means 1 - 1/T (0.98 for 50-step episodes)."""
+    clip_return: bool = True
+    """Clip critic targets to [-1/(1 - gamma), 0]."""
+    batch_size: int = 256
+    """Transitions per SGD step (the 19-worker run's effective batch is 19 x 256)."""
+    n_batches: int = 40
+    """SGD steps per training cycle."""
+    buffer_size: int = 1_000_000
+    """Replay capacity in transitions (stored as whole episodes)."""
+    noise_eps: float = 0.2
+    """Std of the Gaussian exploration noise, times max_u."""
+    random_eps: float = 0.3
+    """Probability of a uniform random action during training rollouts."""
+    replay_strategy: Literal["future", "final", "episode", "none"] = "future"
+    """HER relabelling strategy."""
+    replay_k: int = 4
+    """Relabelled-to-original ratio: a fraction 1 - 1/(1 + k) of goals is replaced."""
+    norm_eps: float = 0.01
+    """Smallest standard deviation of the normaliser."""
+    norm_clip: float = 5.0
+    """Normalised inputs are clipped to +-norm_clip."""
+    clip_obs: float = 200.0
+    """Observations and goals are clipped to +-clip_obs before normalisation."""
+    max_u: float = 1.0
+    """Largest absolute action."""
+
+    @property
+    def future_p(self) -> float:
+        return 0.0 if self.replay_strategy == "none" else 1.0 - 1.0 / (1.0 + self.replay_k)
+
+    def discount(self, episode_length: int) -> float:
+        return 1.0 - 1.0 / episode_length if self.gamma is None else self.gamma
+
+    def validate(self) -> "DDPGConfig":
+        """Returns self, or raises ValueError naming the first bad setting."""
+        positive = {
+            "actor_learning_rate": self.actor_learning_rate,
+            "critic_learning_rate": self.critic_learning_rate,
+            "batch_size": self.batch_size,
+            "n_batches": self.n_batches,
+            "buffer_size": self.buffer_size,
+            "norm_eps": self.norm_eps,
+            "norm_clip": self.norm_clip,
+            "clip_obs": self.clip_obs,
+            "max_u": self.max_u,
+        }
+        for name, value in positive.items():
+            if not value > 0:
+                raise ValueError(f"agent.{name} must be positive, got {value}")
+        for name in ("batch_size", "n_batches", "buffer_size", "replay_k"):
+            if int(getattr(self, name)) != getattr(self, name):
+                raise ValueError(f"agent.{name} must be an integer, got {getattr(self, name)}")
+        if not 0.0 <= self.polyak <= 1.0:
+            raise ValueError(f"agent.polyak must be in [0, 1], got {self.polyak}")
+        if self.gamma is not None and not 0.0 <= self.gamma < 1.0:
+            raise ValueError(f"agent.gamma must be in [0, 1), got {self.gamma}")
+        for name in ("noise_eps", "action_l2"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"agent.{name} must be non-negative, got {getattr(self, name)}")
+        if not 0.0 <= self.random_eps <= 1.0:
+            raise ValueError(f"agent.random_eps must be in [0, 1], got {self.random_eps}")
+        if self.replay_strategy not in STRATEGIES:
+            raise ValueError(
+                f"agent.replay_strategy must be one of {STRATEGIES}, got {self.replay_strategy!r}"
+            )
+        if self.replay_k < 0:
+            raise ValueError(f"agent.replay_k must be non-negative, got {self.replay_k}")
+        if not self.hidden_sizes or any(h < 1 for h in self.hidden_sizes):
+            raise ValueError(f"agent.hidden_sizes must be positive widths, got {self.hidden_sizes}")
+        return self

@@ -1,0 +1,98 @@
+"""The training run's configuration: one frozen dataclass, turned into the CLI by tyro."""
+
+import dataclasses
+import pathlib
+from typing import Literal, Optional
+
+from agents.ddpg_her.config import DDPGConfig
+
+# Published schedule: epochs of 50 cycles, 10 for FetchReach (baselines DEFAULT_ENV_PARAMS).
+DEFAULT_CYCLES = {"fetch_reach": 10}
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TrainConfig:
+    """A DDPG + HER training run: `python -m experiments.train --task fetch_push --seed 0`."""
+
+    task: str = "fetch_reach"
+    """Registered task name (see tasks.ALL)."""
+    seed: int = 0
+    """Seed of the networks, exploration, and the training and evaluation environments."""
+    experiment: str = "default"
+    """Experiment name: the run lives in <run-root>/<task>/<experiment>/seed_<seed>/."""
+    run_root: pathlib.Path = pathlib.Path("runs")
+    """Root folder of all runs."""
+    epochs: int = 50
+    """Number of epochs (each: cycles of collection and training, then evaluation)."""
+    cycles_per_epoch: Optional[int] = None
+    """Training cycles per epoch; None means the published 50 (10 for fetch_reach)."""
+    num_envs: int = 2
+    """Episodes collected in parallel per cycle (published: 2 per worker; 19 workers = 38)."""
+    num_threads: int = 0
+    """Threads of the batched environments (0: all CPUs)."""
+    eval_episodes: int = 10
+    """Evaluation episodes per epoch (deterministic policy, final-step success)."""
+    reward_type: Literal["sparse", "dense"] = "sparse"
+    """Reward of the task."""
+    max_env_steps: Optional[int] = None
+    """Stop after the epoch in which this many training environment steps are reached."""
+    stop_at_success: Optional[float] = None
+    """Stop after the first epoch whose evaluation success reaches this value."""
+    overwrite: bool = False
+    """Delete an existing run directory and start afresh."""
+    resume: bool = False
+    """Continue an existing run from its latest checkpoint."""
+    init_from: Optional[pathlib.Path] = None
+    """Start from a saved policy: a run directory or a checkpoint file."""
+    video: bool = True
+    """Render an MP4 of the final policy at the end."""
+    video_episodes: int = 2
+    """Episodes in the final video."""
+    agent: DDPGConfig = dataclasses.field(default_factory=DDPGConfig)
+    """DDPG + HER hyper-parameters."""
+
+    @property
+    def cycles(self) -> int:
+        if self.cycles_per_epoch is not None:
+            return self.cycles_per_epoch
+        return DEFAULT_CYCLES.get(self.task, 50)
+
+    @property
+    def run_dir(self) -> pathlib.Path:
+        return self.run_root / self.task / self.experiment / f"seed_{self.seed}"
+
+    def validate(self) -> "TrainConfig":
+        """Returns self, or raises ValueError naming the first bad setting."""
+        import tasks
+
+        if self.task not in tasks.ALL:
+            tasks.make_task(self.task)  # raises ValueError naming close matches
+        for name in ("epochs", "num_envs", "eval_episodes", "video_episodes"):
+            value = getattr(self, name)
+            if int(value) != value or value < 1:
+                raise ValueError(f"{name} must be a positive integer, got {value}")
+        if self.cycles < 1:
+            raise ValueError(f"cycles_per_epoch must be positive, got {self.cycles}")
+        if self.num_threads < 0:
+            raise ValueError(f"num_threads must be non-negative, got {self.num_threads}")
+        if self.overwrite and self.resume:
+            raise ValueError("choose one of --overwrite and --resume")
+        if self.max_env_steps is not None and self.max_env_steps < 1:
+            raise ValueError(f"max_env_steps must be positive, got {self.max_env_steps}")
+        self.agent.validate()
+        return self
+
+
+def to_dict(config) -> dict:
+    """A JSON-ready dict of a (nested) config dataclass."""
+    out = {}
+    for field in dataclasses.fields(config):
+        value = getattr(config, field.name)
+        if dataclasses.is_dataclass(value):
+            value = to_dict(value)
+        elif isinstance(value, pathlib.Path):
+            value = str(value)
+        elif isinstance(value, tuple):
+            value = list(value)
+        out[field.name] = value
+    return out

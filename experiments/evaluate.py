@@ -1,0 +1,59 @@
+"""Evaluates a saved policy: `python -m experiments.evaluate runs/fetch_reach/default/seed_0`.
+
+Reports the final-step success rate over N episodes and can render a video.
+"""
+
+import dataclasses
+import json
+import pathlib
+from typing import Optional
+
+import tyro
+
+from experiments import io
+from experiments.loop import evaluate_policy
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class EvaluateConfig:
+    """What to evaluate."""
+
+    path: tyro.conf.Positional[pathlib.Path]
+    """A run directory or a checkpoint file."""
+    checkpoint: str = "best.pkl"
+    """Which checkpoint of a run directory: best.pkl or latest.pkl."""
+    episodes: int = 100
+    """Number of evaluation episodes."""
+    seed: int = 12345
+    """Seed of the evaluation episodes."""
+    video: Optional[pathlib.Path] = None
+    """Also render this many episodes (see --video-episodes) to this MP4."""
+    video_episodes: int = 2
+    """Episodes in the video."""
+
+
+def main(config: EvaluateConfig) -> dict:
+    if config.episodes < 1:
+        raise ValueError(f"episodes must be positive, got {config.episodes}")
+    checkpoint = io.resolve_checkpoint(config.path, config.checkpoint)
+    payload = io.load_checkpoint(checkpoint)
+    task = payload["config"]["task"]
+    success, (agent, state) = evaluate_policy(task, checkpoint, config.episodes, config.seed)
+    result = {"checkpoint": str(checkpoint), "task": task, "episodes": config.episodes,
+              "success_rate": success}  # fmt: skip
+    if config.video is not None:
+        from agents.ddpg_her.learning import policy_params
+        from experiments import render
+
+        render_config = render.RenderConfig(task=task, out=config.video, camera="close",
+                                             episodes=config.video_episodes, seed=config.seed)  # fmt: skip
+        frames, successes = render.render_episodes(render_config,
+                                                   agent.policy_fn(policy_params(state)))  # fmt: skip
+        render.write_video(config.video, frames)
+        result["video"], result["video_success"] = str(config.video), successes
+    print(json.dumps(result, indent=2))
+    return result
+
+
+if __name__ == "__main__":
+    main(tyro.cli(EvaluateConfig))

@@ -1,0 +1,317 @@
+"""The DDPG + HER training loop: collection on BatchedGoalEnv, the jitted learner, evaluation.
+
+The jit boundary is here: `Agent` jits the learner's pure functions once, and every training
+cycle is one call of the jitted `train_cycle` (40 x (HER sample + SGD step) + target update).
+"""
+
+import pathlib
+import time
+from typing import Optional
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from tqdm import tqdm
+
+from agents.ddpg_her import acting
+from agents.ddpg_her import replay as replay_lib
+from agents.ddpg_her.config import DDPGConfig
+from agents.ddpg_her.learning import PolicyParams, TrainingState, make_learner, policy_params
+from agents.types import Episodes
+from experiments import io
+from experiments.config import TrainConfig, to_dict
+from tasks.batched import BatchedGoalEnv
+from tasks.common.goals import GoalSpec
+
+
+class Agent:
+    """The learner's functions behind jit, and a count of how often each was traced."""
+
+    def __init__(self, config: DDPGConfig, goal_spec: GoalSpec):
+        self.config = config
+        self.learner = make_learner(config, goal_spec)
+        self.trace_counts = {"train_cycle": 0, "act": 0}
+
+        def train_cycle(state, replay):
+            self.trace_counts["train_cycle"] += 1  # runs only while tracing
+            return self.learner.train_cycle(state, replay)
+
+        def act(params: PolicyParams, observation, goal, key, explore: bool):
+            self.trace_counts["act"] += 1
+            action = self.learner.policy(params, observation, goal)
+            if explore:
+                action = acting.explore(
+                    key, action, config.noise_eps, config.random_eps, config.max_u
+                )
+            return action
+
+        self.train_cycle = jax.jit(train_cycle)
+        self.act = jax.jit(act, static_argnames="explore")
+        self.add = jax.jit(replay_lib.add)
+        self.update_normalizer = jax.jit(self.learner.update_normalizer)
+
+    def policy_fn(self, params: PolicyParams):
+        """A NumPy policy `GoalObservation -> action` for one environment or a batch."""
+
+        def policy(goal_observation):
+            observation = np.asarray(goal_observation.observation, np.float32)
+            goal = np.asarray(goal_observation.desired_goal, np.float32)
+            single = observation.ndim == 1
+            if single:
+                observation, goal = observation[None], goal[None]
+            action = np.asarray(self.act(params, observation, goal, jax.random.PRNGKey(0), False))
+            return action[0] if single else action
+
+        return policy
+
+
+def collect(env: BatchedGoalEnv, agent: Agent, params: PolicyParams, key, explore: bool):
+    """Runs one episode in every copy of `env`.
+
+    Returns:
+        `(Episodes [num_envs, ...] as NumPy, final-step success [num_envs], key)`.
+    """
+    observation = env.reset()
+    observations, achieved, actions = [observation.observation], [observation.achieved_goal], []
+    desired = observation.desired_goal
+    success = np.zeros(env.num_envs, np.float32)
+    for _ in range(env.goal_spec.episode_length):
+        key, act_key = jax.random.split(key)
+        action = np.asarray(
+            agent.act(params, observation.observation, observation.desired_goal, act_key, explore)
+        )
+        observation, _, success = env.step(action)
+        observations.append(observation.observation)
+        achieved.append(observation.achieved_goal)
+        actions.append(action)
+    length = env.goal_spec.episode_length
+    episodes = Episodes(
+        observation=np.stack(observations, axis=1),
+        achieved_goal=np.stack(achieved, axis=1),
+        desired_goal=np.repeat(desired[:, None], length, axis=1),
+        action=np.stack(actions, axis=1).astype(np.float32),
+    )
+    return episodes, success, key
+
+
+def _replay_payload(replay: replay_lib.ReplayState) -> dict:
+    size = int(replay.size)
+    return {
+        "episodes": jax.tree.map(lambda x: np.asarray(x[:size]), replay.episodes),
+        "size": size,
+        "insert_index": int(replay.insert_index),
+    }
+
+
+def _restore_replay(empty: replay_lib.ReplayState, saved: dict) -> replay_lib.ReplayState:
+    size = int(saved["size"])
+    template = jax.tree.map(lambda x: x[:size], empty.episodes)
+    stored = io.restore_like(template, saved["episodes"], "replay")
+    episodes = jax.tree.map(lambda full, x: full.at[:size].set(x), empty.episodes, stored)
+    return replay_lib.ReplayState(
+        episodes, jnp.asarray(size, jnp.int32), jnp.asarray(saved["insert_index"], jnp.int32)
+    )
+
+
+def load_policy_into(state: TrainingState, path: pathlib.Path) -> TrainingState:
+    """Copies the networks, targets and normaliser of a saved run into `state`."""
+    payload = io.load_checkpoint(io.resolve_checkpoint(path))
+    saved = io.restore_like(state, payload["state"], f"state of {path}")
+    return state._replace(
+        actor_params=saved.actor_params,
+        critic_params=saved.critic_params,
+        target_actor_params=saved.target_actor_params,
+        target_critic_params=saved.target_critic_params,
+        observation_stats=saved.observation_stats,
+        goal_stats=saved.goal_stats,
+    )
+
+
+def train(config: TrainConfig, progress: bool = True) -> dict:
+    """Runs (or resumes) a training run and writes its outputs under `config.run_dir`.
+
+    Returns:
+        A summary: final and best evaluation success, env steps, wall-clock, paths.
+
+    Raises:
+        ValueError: a bad setting. RunDirectoryExistsError, CheckpointError: see experiments.io.
+    """
+    config.validate()
+    run_dir = config.run_dir
+    resuming = io.prepare_run_dir(run_dir, overwrite=config.overwrite, resume=config.resume)
+    config_dict = to_dict(config)
+    if not resuming:
+        (run_dir / "config.json").write_text(_json(config_dict))
+
+    train_env = BatchedGoalEnv(
+        config.task, config.num_envs, seed=config.seed, num_threads=config.num_threads,
+        reward_type=config.reward_type,
+    )  # fmt: skip
+    eval_env = BatchedGoalEnv(
+        config.task, config.eval_episodes, seed=config.seed + 100_003,
+        num_threads=config.num_threads, reward_type=config.reward_type,
+    )  # fmt: skip
+    spec = train_env.goal_spec
+    capacity = max(1, config.agent.buffer_size // spec.episode_length)
+    if config.agent.batch_size > config.agent.buffer_size:
+        raise ValueError(
+            f"agent.batch_size {config.agent.batch_size} is larger than the replay "
+            f"(agent.buffer_size {config.agent.buffer_size})"
+        )
+    agent = Agent(config.agent, spec)
+    init_key, act_key = jax.random.split(jax.random.PRNGKey(config.seed))
+    state = agent.learner.init(init_key)
+    replay = replay_lib.init_replay(
+        capacity, spec.episode_length, spec.observation_dim, spec.goal_dim, spec.action_dim
+    )
+    start_epoch, env_steps, elapsed, best_success = 0, 0, 0.0, -1.0
+    if resuming:
+        payload = io.load_checkpoint(run_dir / "checkpoints" / "latest.pkl")
+        saved_config = payload.get("config", {})
+        for key in ("task", "num_envs", "eval_episodes", "agent", "reward_type", "seed"):
+            if saved_config.get(key) != config_dict.get(key):
+                raise io.CheckpointError(
+                    f"--resume: the checkpoint's {key!r} ({saved_config.get(key)}) differs from "
+                    f"this run's ({config_dict.get(key)})"
+                )
+        state = io.restore_like(state, payload["state"], "training state")
+        replay = _restore_replay(replay, payload["replay"])
+        act_key = jnp.asarray(payload["act_key"], jnp.uint32)
+        train_env.random_state.set_state(payload["train_env_random_state"])
+        eval_env.random_state.set_state(payload["eval_env_random_state"])
+        start_epoch = int(payload["epoch"]) + 1
+        env_steps, elapsed = int(payload["env_steps"]), float(payload["elapsed"])
+        best_success = float(payload["best_success"])
+    elif config.init_from is not None:
+        state = load_policy_into(state, config.init_from)
+    log = io.MetricsLog(run_dir / "metrics.jsonl", keep_until_epoch=start_epoch - 1)
+
+    episode_steps = config.num_envs * spec.episode_length
+    epochs = range(start_epoch, config.epochs)
+    bar = tqdm(epochs, desc=f"{config.task} seed {config.seed}", disable=not progress,
+               initial=start_epoch, total=config.epochs)  # fmt: skip
+    record = {}
+    for epoch in bar:
+        epoch_start = time.perf_counter()
+        cycle_metrics, train_success = [], []
+        for _ in range(config.cycles):
+            episodes, success, act_key = collect(
+                train_env, agent, policy_params(state), act_key, explore=True
+            )
+            replay = agent.add(replay, episodes)
+            state = agent.update_normalizer(state, episodes)
+            state, metrics = agent.train_cycle(state, replay)
+            cycle_metrics.append(metrics)
+            train_success.append(success.mean())
+            env_steps += episode_steps
+        _, eval_success, _ = collect(eval_env, agent, policy_params(state), act_key, False)
+        metrics = jax.tree.map(lambda *x: float(np.mean(x)), *cycle_metrics)
+        epoch_seconds = time.perf_counter() - epoch_start
+        elapsed += epoch_seconds
+        record = {
+            "epoch": epoch,
+            "env_steps": env_steps,
+            "sgd_steps": int(state.steps),
+            "wall_clock": elapsed,
+            "train/success_rate": float(np.mean(train_success)),
+            "eval/success_rate": float(eval_success.mean()),
+            "time/env_steps_per_second": config.cycles * episode_steps / epoch_seconds,
+            **metrics,
+        }
+        log.write(record)
+        payload = {
+            "config": config_dict,
+            "epoch": epoch,
+            "env_steps": env_steps,
+            "elapsed": elapsed,
+            "state": state,
+            "eval_success": record["eval/success_rate"],
+        }
+        if record["eval/success_rate"] >= best_success:
+            best_success = record["eval/success_rate"]
+            io.save_checkpoint(run_dir / "checkpoints" / "best.pkl", payload)
+        io.save_checkpoint(
+            run_dir / "checkpoints" / "latest.pkl",
+            {
+                **payload,
+                "best_success": best_success,
+                "replay": _replay_payload(replay),
+                "act_key": np.asarray(act_key),
+                "train_env_random_state": train_env.random_state.get_state(),
+                "eval_env_random_state": eval_env.random_state.get_state(),
+            },
+        )
+        bar.set_postfix(
+            success=f"{record['eval/success_rate']:.2f}",
+            steps=env_steps,
+            sps=f"{record['time/env_steps_per_second']:.0f}",
+        )
+        done_steps = config.max_env_steps is not None and env_steps >= config.max_env_steps
+        done_success = (
+            config.stop_at_success is not None
+            and record["eval/success_rate"] >= config.stop_at_success
+        )
+        if done_steps or done_success:
+            break
+    bar.close()
+
+    outputs = finish_run(config, agent, state)
+    return {
+        "run_dir": str(run_dir),
+        "final_eval_success": record.get("eval/success_rate"),
+        "best_eval_success": best_success,
+        "env_steps": env_steps,
+        "wall_clock": elapsed,
+        "trace_counts": dict(agent.trace_counts),
+        **outputs,
+    }
+
+
+def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
+    """Writes the success plot and (optionally) a video of the final policy."""
+    from experiments import plot
+
+    outputs = {"plot": str(plot.plot_runs([config.run_dir], config.run_dir / "success_rate.png"))}
+    if config.video:
+        from experiments import render
+
+        video = config.run_dir / "final_policy.mp4"
+        render_config = render.RenderConfig(
+            task=config.task, out=video, episodes=config.video_episodes, camera="close",
+            seed=config.seed + 7,
+        )  # fmt: skip
+        frames, successes = render.render_episodes(
+            render_config, agent.policy_fn(policy_params(state))
+        )
+        render.write_video(video, frames)
+        render.write_png(video.with_suffix(".png"), frames[len(frames) // 2])
+        outputs["video"] = str(video)
+        outputs["video_success"] = successes
+    return outputs
+
+
+def _json(value) -> str:
+    import json
+
+    return json.dumps(value, indent=2)
+
+
+def evaluate_policy(task: str, checkpoint: pathlib.Path, episodes: int, seed: int,
+                    num_threads: int = 0) -> tuple[float, Optional[list]]:  # fmt: skip
+    """Final-step success rate of a saved policy over `episodes` episodes."""
+    payload = io.load_checkpoint(checkpoint)
+    saved_config = payload.get("config", {})
+    agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))
+    env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads)
+    agent = Agent(agent_config, env.goal_spec)
+    state = agent.learner.init(jax.random.PRNGKey(0))
+    state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
+    _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False)
+    return float(success.mean()), (agent, state)
+
+
+def _agent_kwargs(saved: dict) -> dict:
+    kwargs = dict(saved)
+    if "hidden_sizes" in kwargs:
+        kwargs["hidden_sizes"] = tuple(kwargs["hidden_sizes"])
+    return kwargs

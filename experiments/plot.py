@@ -1,0 +1,105 @@
+"""Success-rate curves of runs: `python -m experiments.plot runs/fetch_push/default ...`.
+
+Each argument is a run directory (with metrics.jsonl) or a folder of `seed_*` runs; runs in one
+folder are one curve: the mean over seeds with the min-max spread shaded. Two panels: against
+environment steps and against wall-clock minutes.
+"""
+
+import dataclasses
+import pathlib
+from typing import Optional
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import tyro  # noqa: E402
+
+from experiments.io import read_metrics  # noqa: E402
+
+
+def _runs(path: pathlib.Path) -> list[pathlib.Path]:
+    path = pathlib.Path(path)
+    if (path / "metrics.jsonl").exists():
+        return [path]
+    runs = sorted(p for p in path.glob("seed_*") if (p / "metrics.jsonl").exists())
+    if not runs:
+        raise FileNotFoundError(f"no metrics.jsonl in {path} or its seed_* folders")
+    return runs
+
+
+def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
+    """Per-seed (env_steps, minutes, values) arrays of one curve."""
+    out = []
+    for run in _runs(path):
+        records = [r for r in read_metrics(run) if metric in r]
+        out.append(
+            (
+                np.array([r["env_steps"] for r in records], float),
+                np.array([r["wall_clock"] / 60 for r in records], float),
+                np.array([r[metric] for r in records], float),
+            )
+        )
+    return out
+
+
+def plot_runs(paths, out: pathlib.Path, labels: Optional[list[str]] = None,
+              metric: str = "eval/success_rate", title: Optional[str] = None) -> pathlib.Path:  # fmt: skip
+    """Draws one curve per path against env steps and minutes; writes a PNG."""
+    figure, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for index, path in enumerate(paths):
+        per_seed = curves(path, metric)
+        label = labels[index] if labels else f"{pathlib.Path(path).name} ({len(per_seed)} seeds)"
+        for axis, x_index in ((axes[0], 0), (axes[1], 1)):
+            length = min(len(c[2]) for c in per_seed)
+            if length == 0:
+                continue
+            x = np.mean([c[x_index][:length] for c in per_seed], axis=0)
+            values = np.stack([c[2][:length] for c in per_seed])
+            (line,) = axis.plot(x, values.mean(axis=0), label=label)
+            if len(per_seed) > 1:
+                axis.fill_between(x, values.min(0), values.max(0), alpha=0.2,
+                                  color=line.get_color())  # fmt: skip
+    axes[0].set_xlabel("environment steps")
+    axes[1].set_xlabel("wall-clock minutes")
+    for axis in axes:
+        axis.set_ylabel(metric)
+        axis.set_ylim(-0.02, 1.02)
+        axis.grid(alpha=0.3)
+    axes[0].legend(loc="lower right", fontsize=8)
+    if title:
+        figure.suptitle(title)
+    figure.tight_layout()
+    out = pathlib.Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(out, dpi=100)
+    plt.close(figure)
+    return out
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class PlotConfig:
+    """Which runs to plot."""
+
+    paths: tuple[pathlib.Path, ...]
+    """Run directories or folders of seed_* runs; each is one curve."""
+    out: pathlib.Path = pathlib.Path("runs/plots/success_rate.png")
+    """Output PNG."""
+    labels: Optional[tuple[str, ...]] = None
+    """Curve labels, one per path."""
+    metric: str = "eval/success_rate"
+    """Metric to plot from metrics.jsonl."""
+    title: Optional[str] = None
+    """Figure title."""
+
+
+def main(config: PlotConfig) -> pathlib.Path:
+    out = plot_runs(list(config.paths), config.out, list(config.labels or []) or None,
+                    config.metric, config.title)  # fmt: skip
+    print(f"wrote {out}")
+    return out
+
+
+if __name__ == "__main__":
+    main(tyro.cli(PlotConfig))

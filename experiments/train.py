@@ -1,0 +1,22 @@
+"""Trains DDPG + HER: `python -m experiments.train --task fetch_push --seed 0 ...`.
+
+Every setting is a flag (`--help` lists them with their help lines); the run is written to
+`runs/<task>/<experiment>/seed_<n>/` (config.json, metrics.jsonl, checkpoints/, plot, video).
+"""
+
+import json
+
+import tyro
+
+from experiments.config import TrainConfig
+from experiments.loop import train
+
+
+def main(config: TrainConfig) -> dict:
+    summary = train(config)
+    print(json.dumps(summary, indent=2))
+    return summary
+
+
+if __name__ == "__main__":
+    main(tyro.cli(TrainConfig))

@@ -54,7 +54,8 @@ def prepare_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> 
 
 
 def to_numpy(tree):
-    return jax.tree.map(np.asarray, tree)
+    """Device arrays to NumPy; plain values (strings, numbers) stay as they are."""
+    return jax.tree.map(lambda x: np.asarray(x) if isinstance(x, jax.Array) else x, tree)
 
 
 def save_checkpoint(path: pathlib.Path, payload: dict[str, Any]) -> pathlib.Path:

@@ -49,7 +49,9 @@ def gather(episodes: Episodes, episode, t, goal_t, relabelled, reward_fn: Callab
     """Builds `Transitions` from indices into stored episodes."""
     achieved_next = episodes.achieved_goal[episode, t + 1]
     goal = jnp.where(
-        relabelled[:, None], episodes.achieved_goal[episode, goal_t], episodes.desired_goal[episode, t]
+        relabelled[:, None],
+        episodes.achieved_goal[episode, goal_t],
+        episodes.desired_goal[episode, t],
     )
     return Transitions(
         observation=episodes.observation[episode, t],

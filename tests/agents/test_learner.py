@@ -1,0 +1,152 @@
+"""DDPG pieces: normaliser, losses with hand-computed values, Polyak, jit agreement."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from agents import normalization
+from agents.ddpg_her import acting, losses
+from agents.ddpg_her.config import DDPGConfig
+from agents.ddpg_her.learning import make_learner
+from agents.ddpg_her import replay as replay_lib
+from agents.types import Episodes, Transitions
+from tasks.common.goals import GoalSpec, position_goal_fns
+
+REWARD_FN, SUCCESS_FN = position_goal_fns(0.05, "sparse")
+SPEC = GoalSpec(6, 3, 4, 50, REWARD_FN, SUCCESS_FN)
+TINY = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=3, buffer_size=5000)
+
+
+def test_normalizer_matches_numpy():
+    rng = np.random.default_rng(0)
+    values = rng.normal(3.0, 2.0, size=(1000, 4)).astype(np.float32)
+    values[:, 3] = 1.5  # constant: std falls back to eps
+    stats = normalization.init_statistics(4)
+    for chunk in np.split(values, 4):
+        stats = normalization.update(stats, jnp.asarray(chunk))
+    mean, std = normalization.mean_std(stats, eps=0.01)
+    np.testing.assert_allclose(mean, values.mean(0), rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(std[:3], values[:, :3].std(0), rtol=1e-3)
+    assert float(std[3]) == pytest.approx(0.01, rel=1e-2)
+    normalized = normalization.normalize(stats, jnp.asarray(values), 0.01, 5.0)
+    expected = np.clip((values - values.mean(0)) / np.maximum(values.std(0), 0.01), -5, 5)
+    np.testing.assert_allclose(normalized[:, :3], expected[:, :3], rtol=1e-2, atol=1e-3)
+    assert float(jnp.abs(normalized).max()) <= 5.0
+    jitted = jax.jit(normalization.normalize, static_argnums=(2, 3))(stats, values, 0.01, 5.0)
+    np.testing.assert_allclose(jitted, normalized, rtol=1e-5, atol=1e-4)
+
+
+def test_critic_target_and_loss_by_hand():
+    reward = jnp.array([-1.0, 0.0, -1.0])
+    next_q = jnp.array([-10.0, 5.0, -100.0])
+    target = losses.critic_target(reward, next_q, 0.98, clip_return=True)
+    # -1 - 9.8 = -10.8; 0 + 4.9 clipped to 0; -1 - 98 = -99 clipped to -50.
+    np.testing.assert_allclose(target, [-10.8, 0.0, -50.0], rtol=1e-6)
+    unclipped = losses.critic_target(reward, next_q, 0.98, clip_return=False)
+    np.testing.assert_allclose(unclipped, [-10.8, 4.9, -99.0], rtol=1e-6)
+    q = jnp.array([-10.0, 1.0, -49.0])
+    expected = np.mean(np.square(np.array([-10.8, 0.0, -50.0]) - np.array([-10.0, 1.0, -49.0])))
+    assert float(losses.critic_loss(q, target)) == pytest.approx(expected, rel=1e-6)
+    assert float(jax.jit(losses.critic_loss)(q, target)) == pytest.approx(expected, rel=1e-6)
+    # No gradient flows into the target.
+    grad = jax.grad(lambda nq: losses.critic_loss(q, losses.critic_target(reward, nq, 0.98, True)))
+    np.testing.assert_array_equal(grad(next_q), 0.0)
+
+
+def test_policy_loss_gradient_is_minus_q_gradient_plus_l2():
+    action = jnp.array([[0.5, -0.2], [0.1, 0.9]])
+    dq_da = jnp.array([[1.0, 2.0], [-3.0, 0.5]])
+    value = losses.policy_loss(action, dq_da, action_l2=1.0, max_u=1.0)
+    expected = np.mean(0.5 * np.sum(np.square(dq_da), -1)) + np.mean(np.square(action))
+    assert float(value) == pytest.approx(expected, rel=1e-6)
+    grad = jax.grad(lambda a: losses.policy_loss(a, dq_da, 1.0, 1.0))(action)
+    # d/da [-mean_b(Q)] = -dq_da / B; d/da [mean(a^2)] = 2a / (B * A).
+    np.testing.assert_allclose(grad, -dq_da / 2 + 2 * action / 4, rtol=1e-6)
+
+
+def _transitions(rng, batch=32):
+    return Transitions(
+        observation=jnp.asarray(rng.normal(size=(batch, 6)), jnp.float32),
+        goal=jnp.asarray(rng.normal(size=(batch, 3)), jnp.float32),
+        action=jnp.asarray(rng.uniform(-1, 1, (batch, 4)), jnp.float32),
+        reward=jnp.asarray(-(rng.uniform(size=batch) > 0.5).astype(np.float32)),
+        next_observation=jnp.asarray(rng.normal(size=(batch, 6)), jnp.float32),
+        achieved_goal=jnp.asarray(rng.normal(size=(batch, 3)), jnp.float32),
+        relabelled=jnp.zeros(batch, bool),
+    )
+
+
+def test_sgd_step_same_jitted_and_not_and_polyak_step_is_exact():
+    learner = make_learner(TINY, SPEC)
+    state = learner.init(jax.random.PRNGKey(0))
+    batch = _transitions(np.random.default_rng(0))
+    eager_state, eager_metrics = learner.sgd_step(state, batch)
+    jit_state, jit_metrics = jax.jit(learner.sgd_step)(state, batch)
+    for a, b in zip(jax.tree.leaves(eager_state), jax.tree.leaves(jit_state)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-6)
+    assert float(eager_metrics["loss/critic"]) == pytest.approx(
+        float(jit_metrics["loss/critic"]), rel=1e-5
+    )
+    assert int(eager_state.steps) == 1
+    # Polyak: target <- 0.95 target + 0.05 main, exactly.
+    updated = learner.target_update(eager_state)
+    for main, old, new in zip(
+        jax.tree.leaves(eager_state.actor_params),
+        jax.tree.leaves(eager_state.target_actor_params),
+        jax.tree.leaves(updated.target_actor_params),
+    ):
+        np.testing.assert_allclose(new, 0.95 * old + 0.05 * main, rtol=1e-6, atol=1e-7)
+
+
+def test_train_cycle_compiles_once_and_learns_a_fixed_batch():
+    from experiments.loop import Agent
+
+    agent = Agent(TINY, SPEC)
+    state = agent.learner.init(jax.random.PRNGKey(0))
+    rng = np.random.default_rng(0)
+    episodes = Episodes(
+        jnp.asarray(rng.normal(size=(4, 51, 6)), jnp.float32),
+        jnp.asarray(rng.uniform(size=(4, 51, 3)), jnp.float32),
+        jnp.asarray(rng.uniform(size=(4, 50, 3)), jnp.float32),
+        jnp.asarray(rng.uniform(-1, 1, (4, 50, 4)), jnp.float32),
+    )
+    replay = replay_lib.init_replay(100, 50, 6, 3, 4)
+    losses_seen = []
+    for _ in range(5):
+        replay = agent.add(replay, episodes)
+        state = agent.update_normalizer(state, episodes)
+        state, metrics = agent.train_cycle(state, replay)
+        losses_seen.append(float(metrics["loss/critic"]))
+    assert agent.trace_counts["train_cycle"] == 1
+    assert int(state.steps) == 5 * TINY.n_batches
+    assert float(state.observation_stats.count) == 5 * 4 * 50
+    assert all(np.isfinite(losses_seen))
+
+
+def test_exploration_noise_and_random_actions():
+    key = jax.random.PRNGKey(0)
+    action = jnp.zeros((20000, 4))
+    explored = np.asarray(acting.explore(key, action, 0.2, 0.3, 1.0))
+    assert np.all(np.abs(explored) <= 1.0)
+    # 30% of rows are uniform: P(some |a_i| > 0.8) = 0.3 * (1 - 0.8^4) = 0.177; Gaussian rows
+    # (std 0.2) almost never get there.
+    assert 0.15 < np.mean(np.abs(explored).max(axis=1) > 0.8) < 0.205
+    assert np.median(explored.std(axis=1)) < 0.3
+    none = np.asarray(acting.explore(key, action, 0.0, 0.0, 1.0))
+    np.testing.assert_array_equal(none, 0.0)
+
+
+@pytest.mark.parametrize(
+    "bad, match",
+    [
+        (dict(actor_learning_rate=-1e-3), "actor_learning_rate"),
+        (dict(polyak=1.5), "polyak"),
+        (dict(replay_strategy="later"), "replay_strategy"),
+        (dict(batch_size=0), "batch_size"),
+        (dict(gamma=1.0), "gamma"),
+    ],
+)
+def test_bad_agent_configs(bad, match):
+    with pytest.raises(ValueError, match=match):
+        DDPGConfig(**bad).validate()

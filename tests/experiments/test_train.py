@@ -1,0 +1,115 @@
+"""The training entry point end to end on a tiny budget: outputs, resume, bad input."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from agents.ddpg_her.config import DDPGConfig
+from experiments import evaluate, io, plot
+from experiments.config import TrainConfig
+from experiments.loop import train
+
+TINY_AGENT = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000)
+
+
+def _config(tmp_path, **overrides):
+    config = TrainConfig(
+        task="fetch_reach", seed=0, run_root=tmp_path, epochs=3, cycles_per_epoch=2,
+        num_envs=2, eval_episodes=2, video=False, agent=TINY_AGENT,
+    )  # fmt: skip
+    return dataclasses.replace(config, **overrides)
+
+
+def test_tiny_run_writes_its_outputs(tmp_path):
+    config = _config(tmp_path, video=True, video_episodes=1)
+    summary = train(config, progress=False)
+    run = config.run_dir
+    assert json.loads((run / "config.json").read_text())["task"] == "fetch_reach"
+    records = io.read_metrics(run)
+    assert [r["epoch"] for r in records] == [0, 1, 2]
+    for key in ("eval/success_rate", "train/success_rate", "loss/critic", "loss/actor",
+                "q/mean", "env_steps", "wall_clock"):  # fmt: skip
+        assert key in records[-1]
+    assert records[-1]["env_steps"] == 3 * 2 * 2 * 50
+    assert (run / "checkpoints" / "latest.pkl").exists()
+    assert (run / "checkpoints" / "best.pkl").exists()
+    assert (run / "success_rate.png").stat().st_size > 1000
+    assert (run / "final_policy.mp4").stat().st_size > 1000
+    assert summary["trace_counts"]["train_cycle"] == 1
+    # evaluate and plot read the run.
+    result = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))
+    assert 0.0 <= result["success_rate"] <= 1.0
+    out = plot.plot_runs([run.parent], tmp_path / "p.png")
+    assert out.stat().st_size > 1000
+
+
+def test_resume_reproduces_the_uninterrupted_run(tmp_path):
+    full = _config(tmp_path / "full")
+    train(full, progress=False)
+    part = _config(tmp_path / "part", epochs=1)
+    train(part, progress=False)
+    train(dataclasses.replace(part, epochs=3, resume=True), progress=False)
+    a, b = io.read_metrics(full.run_dir), io.read_metrics(part.run_dir)
+    assert len(a) == len(b) == 3
+    for x, y in zip(a, b):
+        for key in ("eval/success_rate", "train/success_rate", "loss/critic", "loss/actor",
+                    "q/mean", "env_steps", "sgd_steps"):  # fmt: skip
+            assert x[key] == y[key], key
+    state_a = io.load_checkpoint(full.run_dir / "checkpoints" / "latest.pkl")["state"]
+    state_b = io.load_checkpoint(part.run_dir / "checkpoints" / "latest.pkl")["state"]
+    for leaf_a, leaf_b in zip(np.asarray(state_a.actor_params["mlp/~/linear_0"]["w"]),
+                              np.asarray(state_b.actor_params["mlp/~/linear_0"]["w"])):  # fmt: skip
+        np.testing.assert_array_equal(leaf_a, leaf_b)
+
+
+def test_existing_run_dir_is_not_overwritten(tmp_path):
+    config = _config(tmp_path, epochs=1)
+    train(config, progress=False)
+    before = (config.run_dir / "metrics.jsonl").read_text()
+    with pytest.raises(io.RunDirectoryExistsError, match="--overwrite"):
+        train(config, progress=False)
+    assert (config.run_dir / "metrics.jsonl").read_text() == before
+    train(dataclasses.replace(config, overwrite=True), progress=False)
+    assert len(io.read_metrics(config.run_dir)) == 1
+
+
+def test_corrupt_and_mismatched_checkpoints(tmp_path):
+    config = _config(tmp_path, epochs=1)
+    train(config, progress=False)
+    latest = config.run_dir / "checkpoints" / "latest.pkl"
+    data = latest.read_bytes()
+    latest.write_bytes(data[: len(data) // 2])
+    with pytest.raises(io.CheckpointError, match="corrupt"):
+        train(dataclasses.replace(config, epochs=2, resume=True), progress=False)
+    # A policy from another network size does not fit.
+    bigger = dataclasses.replace(TINY_AGENT, hidden_sizes=(32, 32))
+    other = _config(tmp_path / "other", epochs=1, agent=bigger,
+                    init_from=config.run_dir)  # fmt: skip
+    with pytest.raises(io.CheckpointError, match="shape"):
+        train(other, progress=False)
+
+
+def test_init_from_starts_from_the_saved_policy(tmp_path):
+    source = _config(tmp_path / "source", epochs=1)
+    train(source, progress=False)
+    target = _config(tmp_path / "target", epochs=1, init_from=source.run_dir, seed=3)
+    train(target, progress=False)
+    saved = io.load_checkpoint(source.run_dir / "checkpoints" / "best.pkl")["state"]
+    assert float(saved.observation_stats.count) > 0
+
+
+@pytest.mark.parametrize(
+    "overrides, match",
+    [
+        (dict(agent=DDPGConfig(actor_learning_rate=-1.0)), "actor_learning_rate"),
+        (dict(task="fetch_rech"), "fetch_reach"),
+        (dict(agent=DDPGConfig(batch_size=4096, buffer_size=1000)), "larger than the replay"),
+        (dict(epochs=0), "epochs"),
+        (dict(overwrite=True, resume=True), "overwrite"),
+    ],
+)
+def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
+    with pytest.raises(ValueError, match=match):
+        train(_config(tmp_path, **overrides), progress=False)

@@ -2,7 +2,7 @@
 
 import dataclasses
 import pathlib
-from typing import Literal, Optional
+from typing import Literal
 
 from agents.ddpg_her.config import DDPGConfig
 
@@ -24,7 +24,7 @@ class TrainConfig:
     """Root folder of all runs."""
     epochs: int = 50
     """Number of epochs (each: cycles of collection and training, then evaluation)."""
-    cycles_per_epoch: Optional[int] = None
+    cycles_per_epoch: int | None = None
     """Training cycles per epoch; None means the published 50 (10 for fetch_reach)."""
     num_envs: int = 2
     """Episodes collected in parallel per cycle (published: 2 per worker; 19 workers = 38)."""
@@ -34,15 +34,15 @@ class TrainConfig:
     """Evaluation episodes per epoch (deterministic policy, final-step success)."""
     reward_type: Literal["sparse", "dense"] = "sparse"
     """Reward of the task."""
-    max_env_steps: Optional[int] = None
+    max_env_steps: int | None = None
     """Stop after the epoch in which this many training environment steps are reached."""
-    stop_at_success: Optional[float] = None
+    stop_at_success: float | None = None
     """Stop after the first epoch whose evaluation success reaches this value."""
     overwrite: bool = False
     """Delete an existing run directory and start afresh."""
     resume: bool = False
     """Continue an existing run from its latest checkpoint."""
-    init_from: Optional[pathlib.Path] = None
+    init_from: pathlib.Path | None = None
     """Start from a saved policy: a run directory or a checkpoint file."""
     video: bool = True
     """Render an MP4 of the final policy at the end."""

@@ -6,7 +6,6 @@ Reports the final-step success rate over N episodes and can render a video.
 import dataclasses
 import json
 import pathlib
-from typing import Optional
 
 import tyro
 
@@ -26,7 +25,7 @@ class EvaluateConfig:
     """Number of evaluation episodes."""
     seed: int = 12345
     """Seed of the evaluation episodes."""
-    video: Optional[pathlib.Path] = None
+    video: pathlib.Path | None = None
     """Also render this many episodes (see --video-episodes) to this MP4."""
     video_episodes: int = 2
     """Episodes in the video."""
@@ -39,16 +38,26 @@ def main(config: EvaluateConfig) -> dict:
     payload = io.load_checkpoint(checkpoint)
     task = payload["config"]["task"]
     success, (agent, state) = evaluate_policy(task, checkpoint, config.episodes, config.seed)
-    result = {"checkpoint": str(checkpoint), "task": task, "episodes": config.episodes,
-              "success_rate": success}  # fmt: skip
+    result = {
+        "checkpoint": str(checkpoint),
+        "task": task,
+        "episodes": config.episodes,
+        "success_rate": success,
+    }
     if config.video is not None:
         from agents.ddpg_her.learning import policy_params
         from experiments import render
 
-        render_config = render.RenderConfig(task=task, out=config.video, camera="close",
-                                             episodes=config.video_episodes, seed=config.seed)  # fmt: skip
-        frames, successes = render.render_episodes(render_config,
-                                                   agent.policy_fn(policy_params(state)))  # fmt: skip
+        render_config = render.RenderConfig(
+            task=task,
+            out=config.video,
+            camera="close",
+            episodes=config.video_episodes,
+            seed=config.seed,
+        )
+        frames, successes = render.render_episodes(
+            render_config, agent.policy_fn(policy_params(state))
+        )
         render.write_video(config.video, frames)
         result["video"], result["video_success"] = str(config.video), successes
     print(json.dumps(result, indent=2))

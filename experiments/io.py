@@ -11,7 +11,7 @@ import os
 import pathlib
 import pickle
 import shutil
-from typing import Any, Optional
+from typing import Any
 
 import jax
 import numpy as np
@@ -121,7 +121,7 @@ def resolve_checkpoint(path: pathlib.Path, name: str = "best.pkl") -> pathlib.Pa
 class MetricsLog:
     """Appends one JSON object per line to metrics.jsonl."""
 
-    def __init__(self, path: pathlib.Path, keep_until_epoch: Optional[int] = None):
+    def __init__(self, path: pathlib.Path, keep_until_epoch: int | None = None):
         self.path = pathlib.Path(path)
         if keep_until_epoch is not None and self.path.exists():
             # Resuming: drop records written after the checkpoint we continue from.

@@ -6,7 +6,6 @@ cycle is one call of the jitted `train_cycle` (40 x (HER sample + SGD step) + ta
 
 import pathlib
 import time
-from typing import Optional
 
 import jax
 import jax.numpy as jnp
@@ -144,13 +143,19 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         (run_dir / "config.json").write_text(_json(config_dict))
 
     train_env = BatchedGoalEnv(
-        config.task, config.num_envs, seed=config.seed, num_threads=config.num_threads,
+        config.task,
+        config.num_envs,
+        seed=config.seed,
+        num_threads=config.num_threads,
         reward_type=config.reward_type,
-    )  # fmt: skip
+    )
     eval_env = BatchedGoalEnv(
-        config.task, config.eval_episodes, seed=config.seed + 100_003,
-        num_threads=config.num_threads, reward_type=config.reward_type,
-    )  # fmt: skip
+        config.task,
+        config.eval_episodes,
+        seed=config.seed + 100_003,
+        num_threads=config.num_threads,
+        reward_type=config.reward_type,
+    )
     spec = train_env.goal_spec
     capacity = max(1, config.agent.buffer_size // spec.episode_length)
     if config.agent.batch_size > config.agent.buffer_size:
@@ -188,8 +193,13 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
 
     episode_steps = config.num_envs * spec.episode_length
     epochs = range(start_epoch, config.epochs)
-    bar = tqdm(epochs, desc=f"{config.task} seed {config.seed}", disable=not progress,
-               initial=start_epoch, total=config.epochs)  # fmt: skip
+    bar = tqdm(
+        epochs,
+        desc=f"{config.task} seed {config.seed}",
+        disable=not progress,
+        initial=start_epoch,
+        total=config.epochs,
+    )
     record = {}
     for epoch in bar:
         epoch_start = time.perf_counter()
@@ -277,9 +287,12 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
 
         video = config.run_dir / "final_policy.mp4"
         render_config = render.RenderConfig(
-            task=config.task, out=video, episodes=config.video_episodes, camera="close",
+            task=config.task,
+            out=video,
+            episodes=config.video_episodes,
+            camera="close",
             seed=config.seed + 7,
-        )  # fmt: skip
+        )
         frames, successes = render.render_episodes(
             render_config, agent.policy_fn(policy_params(state))
         )
@@ -296,8 +309,9 @@ def _json(value) -> str:
     return json.dumps(value, indent=2)
 
 
-def evaluate_policy(task: str, checkpoint: pathlib.Path, episodes: int, seed: int,
-                    num_threads: int = 0) -> tuple[float, Optional[list]]:  # fmt: skip
+def evaluate_policy(
+    task: str, checkpoint: pathlib.Path, episodes: int, seed: int, num_threads: int = 0
+) -> tuple[float, list | None]:
     """Final-step success rate of a saved policy over `episodes` episodes."""
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})

@@ -7,7 +7,6 @@ environment steps and against wall-clock minutes.
 
 import dataclasses
 import pathlib
-from typing import Optional
 
 import matplotlib
 
@@ -44,8 +43,13 @@ def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
     return out
 
 
-def plot_runs(paths, out: pathlib.Path, labels: Optional[list[str]] = None,
-              metric: str = "eval/success_rate", title: Optional[str] = None) -> pathlib.Path:  # fmt: skip
+def plot_runs(
+    paths,
+    out: pathlib.Path,
+    labels: list[str] | None = None,
+    metric: str = "eval/success_rate",
+    title: str | None = None,
+) -> pathlib.Path:
     """Draws one curve per path against env steps and minutes; writes a PNG."""
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for index, path in enumerate(paths):
@@ -59,8 +63,9 @@ def plot_runs(paths, out: pathlib.Path, labels: Optional[list[str]] = None,
             values = np.stack([c[2][:length] for c in per_seed])
             (line,) = axis.plot(x, values.mean(axis=0), label=label)
             if len(per_seed) > 1:
-                axis.fill_between(x, values.min(0), values.max(0), alpha=0.2,
-                                  color=line.get_color())  # fmt: skip
+                axis.fill_between(
+                    x, values.min(0), values.max(0), alpha=0.2, color=line.get_color()
+                )
     axes[0].set_xlabel("environment steps")
     axes[1].set_xlabel("wall-clock minutes")
     for axis in axes:
@@ -86,17 +91,22 @@ class PlotConfig:
     """Run directories or folders of seed_* runs; each is one curve."""
     out: pathlib.Path = pathlib.Path("runs/plots/success_rate.png")
     """Output PNG."""
-    labels: Optional[tuple[str, ...]] = None
+    labels: tuple[str, ...] | None = None
     """Curve labels, one per path."""
     metric: str = "eval/success_rate"
     """Metric to plot from metrics.jsonl."""
-    title: Optional[str] = None
+    title: str | None = None
     """Figure title."""
 
 
 def main(config: PlotConfig) -> pathlib.Path:
-    out = plot_runs(list(config.paths), config.out, list(config.labels or []) or None,
-                    config.metric, config.title)  # fmt: skip
+    out = plot_runs(
+        list(config.paths),
+        config.out,
+        list(config.labels or []) or None,
+        config.metric,
+        config.title,
+    )
     print(f"wrote {out}")
     return out
 

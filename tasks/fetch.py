@@ -170,9 +170,15 @@ class FetchTask(GoalTask):
         # model) and so does its weld (DESIGN.md, known pitfalls).
         self._gripper_mocap = root.worldbody.add("body", name="gripper_mocap", mocap=True)
         self._gripper_mocap.add(
-            "geom", type="box", size=[0.005] * 3, rgba=[1, 0, 0, 0.5], contype=0,
-            conaffinity=0, group=5, mass=1e-6,
-        )  # fmt: skip
+            "geom",
+            type="box",
+            size=[0.005] * 3,
+            rgba=[1, 0, 0, 0.5],
+            contype=0,
+            conaffinity=0,
+            group=5,
+            mass=1e-6,
+        )
         # relpose = identity: the weld holds the gripper link exactly at the mocap pose.
         root.equality.add(
             "weld",

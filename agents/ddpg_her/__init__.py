@@ -1,1 +1,1 @@
-"""DDPG + Hindsight Experience Replay as published (Andrychowicz et al. 2017; Plappert et al. 2018)."""
+"""DDPG + Hindsight Experience Replay as published (Andrychowicz 2017; Plappert 2018)."""

@@ -1,7 +1,7 @@
 """DDPG + HER settings, with the published defaults (../shared/reference/her-reference.md)."""
 
 import dataclasses
-from typing import Literal, Optional
+from typing import Literal
 
 STRATEGIES = ("future", "final", "episode", "none")
 
@@ -20,7 +20,7 @@ class DDPGConfig:
     """Target <- polyak * target + (1 - polyak) * main, once per training cycle."""
     action_l2: float = 1.0
     """Weight of mean((pi / max_u)^2) in the actor loss."""
-    gamma: Optional[float] = None
+    gamma: float | None = None
     """Discount; None means 1 - 1/T (0.98 for 50-step episodes)."""
     clip_return: bool = True
     """Clip critic targets to [-1/(1 - gamma), 0]."""

@@ -6,7 +6,7 @@ uniform step in [t + 1, T] of the same episode; `final` by the episode's last ac
 are recomputed with the task's own `reward_fn` (one mechanism with the environment).
 """
 
-from typing import Callable
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -15,8 +15,7 @@ from agents.ddpg_her.replay import ReplayState
 from agents.types import Episodes, Transitions
 
 
-def sample_indices(key, size, batch_size: int, episode_length: int, strategy: str,
-                   future_p: float):  # fmt: skip
+def sample_indices(key, size, batch_size: int, episode_length: int, strategy: str, future_p: float):
     """Draws episode, step and goal-source indices.
 
     Returns:
@@ -64,16 +63,18 @@ def gather(episodes: Episodes, episode, t, goal_t, relabelled, reward_fn: Callab
     )
 
 
-def sample_transitions(key, replay: ReplayState, batch_size: int, strategy: str,
-                       future_p: float, reward_fn: Callable) -> Transitions:  # fmt: skip
+def sample_transitions(
+    key, replay: ReplayState, batch_size: int, strategy: str, future_p: float, reward_fn: Callable
+) -> Transitions:
     """Samples `batch_size` relabelled transitions uniformly from the stored episodes."""
     length = replay.episodes.action.shape[1]
     indices = sample_indices(key, replay.size, batch_size, length, strategy, future_p)
     return gather(replay.episodes, *indices, reward_fn)
 
 
-def sample_from_episodes(key, episodes: Episodes, batch_size: int, strategy: str,
-                         future_p: float, reward_fn: Callable) -> Transitions:  # fmt: skip
+def sample_from_episodes(
+    key, episodes: Episodes, batch_size: int, strategy: str, future_p: float, reward_fn: Callable
+) -> Transitions:
     """As `sample_transitions`, from a batch of episodes not (yet) in a replay."""
     count, length = episodes.action.shape[:2]
     indices = sample_indices(key, count, batch_size, length, strategy, future_p)

@@ -7,7 +7,8 @@ Polyak update of the targets, as in baselines.
 """
 
 import dataclasses
-from typing import Callable, NamedTuple
+from collections.abc import Callable
+from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
@@ -85,9 +86,11 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
     def preprocess(params, observation, goal):
         clip = config.clip_obs
         observation = normalization.normalize(
-            params.observation_stats, jnp.clip(observation, -clip, clip), config.norm_eps,
+            params.observation_stats,
+            jnp.clip(observation, -clip, clip),
+            config.norm_eps,
             config.norm_clip,
-        )  # fmt: skip
+        )
         goal = normalization.normalize(
             params.goal_stats, jnp.clip(goal, -clip, clip), config.norm_eps, config.norm_clip
         )
@@ -181,9 +184,13 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
         def body(carry, _):
             key, sample_key = jax.random.split(carry.key)
             batch = her.sample_transitions(
-                sample_key, replay, config.batch_size, config.replay_strategy, config.future_p,
+                sample_key,
+                replay,
+                config.batch_size,
+                config.replay_strategy,
+                config.future_p,
                 goal_spec.reward_fn,
-            )  # fmt: skip
+            )
             return sgd_step(carry._replace(key=key), batch)
 
         state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
@@ -194,9 +201,13 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
         count, length = episodes.action.shape[:2]
         key, sample_key = jax.random.split(state.key)
         batch = her.sample_from_episodes(
-            sample_key, episodes, count * length, config.replay_strategy, config.future_p,
+            sample_key,
+            episodes,
+            count * length,
+            config.replay_strategy,
+            config.future_p,
             goal_spec.reward_fn,
-        )  # fmt: skip
+        )
         clip = config.clip_obs
         return state._replace(
             key=key,

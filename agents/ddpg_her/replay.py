@@ -26,8 +26,9 @@ class ReplayState(NamedTuple):
         return self.episodes.action.shape[0]
 
 
-def init_replay(capacity: int, episode_length: int, observation_dim: int, goal_dim: int,
-                action_dim: int) -> ReplayState:  # fmt: skip
+def init_replay(
+    capacity: int, episode_length: int, observation_dim: int, goal_dim: int, action_dim: int
+) -> ReplayState:
     """An empty replay of `capacity` episodes of `episode_length` steps."""
     if capacity < 1:
         raise ValueError(f"replay capacity must be at least one episode, got {capacity}")

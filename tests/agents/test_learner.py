@@ -7,9 +7,9 @@ import pytest
 
 from agents import normalization
 from agents.ddpg_her import acting, losses
+from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import make_learner
-from agents.ddpg_her import replay as replay_lib
 from agents.types import Episodes, Transitions
 from tasks.common.goals import GoalSpec, position_goal_fns
 

@@ -16,9 +16,16 @@ TINY_AGENT = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffe
 
 def _config(tmp_path, **overrides):
     config = TrainConfig(
-        task="fetch_reach", seed=0, run_root=tmp_path, epochs=3, cycles_per_epoch=2,
-        num_envs=2, eval_episodes=2, video=False, agent=TINY_AGENT,
-    )  # fmt: skip
+        task="fetch_reach",
+        seed=0,
+        run_root=tmp_path,
+        epochs=3,
+        cycles_per_epoch=2,
+        num_envs=2,
+        eval_episodes=2,
+        video=False,
+        agent=TINY_AGENT,
+    )
     return dataclasses.replace(config, **overrides)
 
 
@@ -29,8 +36,15 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert json.loads((run / "config.json").read_text())["task"] == "fetch_reach"
     records = io.read_metrics(run)
     assert [r["epoch"] for r in records] == [0, 1, 2]
-    for key in ("eval/success_rate", "train/success_rate", "loss/critic", "loss/actor",
-                "q/mean", "env_steps", "wall_clock"):  # fmt: skip
+    for key in (
+        "eval/success_rate",
+        "train/success_rate",
+        "loss/critic",
+        "loss/actor",
+        "q/mean",
+        "env_steps",
+        "wall_clock",
+    ):
         assert key in records[-1]
     assert records[-1]["env_steps"] == 3 * 2 * 2 * 50
     assert (run / "checkpoints" / "latest.pkl").exists()
@@ -54,13 +68,22 @@ def test_resume_reproduces_the_uninterrupted_run(tmp_path):
     a, b = io.read_metrics(full.run_dir), io.read_metrics(part.run_dir)
     assert len(a) == len(b) == 3
     for x, y in zip(a, b):
-        for key in ("eval/success_rate", "train/success_rate", "loss/critic", "loss/actor",
-                    "q/mean", "env_steps", "sgd_steps"):  # fmt: skip
+        for key in (
+            "eval/success_rate",
+            "train/success_rate",
+            "loss/critic",
+            "loss/actor",
+            "q/mean",
+            "env_steps",
+            "sgd_steps",
+        ):
             assert x[key] == y[key], key
     state_a = io.load_checkpoint(full.run_dir / "checkpoints" / "latest.pkl")["state"]
     state_b = io.load_checkpoint(part.run_dir / "checkpoints" / "latest.pkl")["state"]
-    for leaf_a, leaf_b in zip(np.asarray(state_a.actor_params["mlp/~/linear_0"]["w"]),
-                              np.asarray(state_b.actor_params["mlp/~/linear_0"]["w"])):  # fmt: skip
+    for leaf_a, leaf_b in zip(
+        np.asarray(state_a.actor_params["mlp/~/linear_0"]["w"]),
+        np.asarray(state_b.actor_params["mlp/~/linear_0"]["w"]),
+    ):
         np.testing.assert_array_equal(leaf_a, leaf_b)
 
 
@@ -85,8 +108,7 @@ def test_corrupt_and_mismatched_checkpoints(tmp_path):
         train(dataclasses.replace(config, epochs=2, resume=True), progress=False)
     # A policy from another network size does not fit.
     bigger = dataclasses.replace(TINY_AGENT, hidden_sizes=(32, 32))
-    other = _config(tmp_path / "other", epochs=1, agent=bigger,
-                    init_from=config.run_dir)  # fmt: skip
+    other = _config(tmp_path / "other", epochs=1, agent=bigger, init_from=config.run_dir)
     with pytest.raises(io.CheckpointError, match="shape"):
         train(other, progress=False)
 

@@ -1,19 +1,20 @@
-"""`make demo`: the main job on a built-in default.
+"""`make demo`: trains DDPG + HER on fetch_reach from scratch, then plots and renders it.
 
-Renders the scripted pick-and-place to `runs/demo/pick_and_place.mp4` with a PNG frame.
+Writes runs/fetch_reach/demo/seed_0/ (metrics, checkpoints, success_rate.png and
+final_policy.mp4). A few minutes on a 2-core machine.
 """
 
-import pathlib
+import json
 
-from experiments import render
+from experiments.config import TrainConfig
+from experiments.loop import train
 
 
-def main() -> None:
-    out = pathlib.Path("runs/demo/pick_and_place.mp4")
-    config = render.RenderConfig(
-        task="fetch_pick_and_place", policy="scripted", out=out, episodes=3, camera="close"
-    )
-    render.main(config)
+def main() -> dict:
+    config = TrainConfig(task="fetch_reach", experiment="demo", epochs=10, overwrite=True)
+    summary = train(config)
+    print(json.dumps(summary, indent=2))
+    return summary
 
 
 if __name__ == "__main__":

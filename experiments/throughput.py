@@ -65,19 +65,17 @@ def single_env_rates(name: str, steps: int, repeats: int) -> dict:
     goal_env = GoalEnv(tasks.load(name, seed=0))
     actions = rng.uniform(-1, 1, size=(steps, goal_env.goal_spec.action_dim))
 
-    def run_composer():
-        timestep = env.reset()
-        for action in actions:
-            if timestep.last():
-                timestep = env.reset()
-            timestep = env.step(action)
+    def stepper(environment):
+        def run():
+            timestep = environment.reset()
+            for action in actions:
+                if timestep.last():
+                    timestep = environment.reset()
+                timestep = environment.step(action)
 
-    def run_goal_env():
-        timestep = goal_env.reset()
-        for action in actions:
-            if timestep.last():
-                timestep = goal_env.reset()
-            timestep = goal_env.step(action)
+        return run
+
+    run_composer, run_goal_env = stepper(env), stepper(goal_env)
 
     task = env.task
     substeps = task.physics_steps_per_control_step

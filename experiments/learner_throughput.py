@@ -1,0 +1,122 @@
+"""Learner throughput: SGD steps per second beside the floor from FLOPs and matmul rate.
+
+    python -m experiments.learner_throughput
+
+The floor is (measured float32 matrix-multiply rate) / (FLOPs of one SGD step, from XLA's cost
+analysis of the compiled step): the most SGD steps per second the network's arithmetic allows.
+"""
+
+import dataclasses
+import statistics
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import tyro
+
+from agents.ddpg_her import replay as replay_lib
+from agents.ddpg_her.config import DDPGConfig
+from agents.types import Episodes
+from experiments.loop import Agent
+from tasks.common.goals import GoalSpec, position_goal_fns
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class LearnerThroughputConfig:
+    """Settings of the learner benchmark."""
+
+    batch_sizes: tuple[int, ...] = (256, 1024)
+    """Batch sizes to measure."""
+    cycles: int = 5
+    """Timed training cycles (of n_batches SGD steps) per batch size; the median is reported."""
+    matmul_size: int = 1024
+    """Side of the square float32 matrices of the matmul-rate measurement."""
+
+
+def matmul_rate(size: int, repeats: int = 10) -> float:
+    """Measured float32 matrix-multiply rate in FLOP/s (median)."""
+    a = jnp.ones((size, size), jnp.float32)
+    matmul = jax.jit(lambda x: x @ x)
+    matmul(a).block_until_ready()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        matmul(a).block_until_ready()
+        times.append(time.perf_counter() - start)
+    return 2 * size**3 / statistics.median(times)
+
+
+def _fetch_push_spec() -> GoalSpec:
+    reward_fn, success_fn = position_goal_fns(0.05, "sparse")
+    return GoalSpec(25, 3, 4, 50, reward_fn, success_fn)
+
+
+def measure(batch_size: int, cycles: int) -> dict:
+    spec = _fetch_push_spec()
+    config = DDPGConfig(batch_size=batch_size)
+    agent = Agent(config, spec)
+    state = agent.learner.init(jax.random.PRNGKey(0))
+    rng = np.random.default_rng(0)
+    episodes = Episodes(
+        jnp.asarray(rng.normal(size=(38, 51, 25)), jnp.float32),
+        jnp.asarray(rng.normal(size=(38, 51, 3)), jnp.float32),
+        jnp.asarray(rng.normal(size=(38, 50, 3)), jnp.float32),
+        jnp.asarray(rng.uniform(-1, 1, (38, 50, 4)), jnp.float32),
+    )
+    replay = agent.add(replay_lib.init_replay(1000, 50, 25, 3, 4), episodes)
+    state = agent.update_normalizer(state, episodes)
+    batch = jax.tree.map(lambda x: x[:batch_size], _transitions(agent, replay, batch_size))
+    flops = jax.jit(agent.learner.sgd_step).lower(state, batch).compile().cost_analysis()
+    flops = flops[0]["flops"] if isinstance(flops, list) else flops["flops"]
+    state, _ = agent.train_cycle(state, replay)
+    jax.block_until_ready(state)
+    times = []
+    for _ in range(cycles):
+        start = time.perf_counter()
+        state, _ = agent.train_cycle(state, replay)
+        jax.block_until_ready(state)
+        times.append(time.perf_counter() - start)
+    return {
+        "batch_size": batch_size,
+        "sgd_steps_per_second": config.n_batches / statistics.median(times),
+        "flops_per_step": float(flops),
+    }
+
+
+def _transitions(agent, replay, batch_size):
+    from agents.ddpg_her import her
+
+    config = agent.config
+    return her.sample_transitions(
+        jax.random.PRNGKey(1),
+        replay,
+        batch_size,
+        config.replay_strategy,
+        config.future_p,
+        agent.learner.goal_spec.reward_fn,
+    )
+
+
+def main(config: LearnerThroughputConfig) -> list[dict]:
+    rate = matmul_rate(config.matmul_size)
+    print(f"float32 matmul ({config.matmul_size}^2): {rate / 1e9:.1f} GFLOP/s")
+    print("| batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor |")
+    print("|---|---|---|---|---|")
+    rows = []
+    for batch_size in config.batch_sizes:
+        row = measure(batch_size, config.cycles)
+        floor = rate / row["flops_per_step"]
+        row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
+        rows.append(row)
+        print(
+            f"| {batch_size} | {row['sgd_steps_per_second']:.0f} | "
+            f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
+            f"{row['sgd_steps_per_second'] / floor:.2f} |",
+            flush=True,
+        )
+    return rows
+
+
+if __name__ == "__main__":
+    main(tyro.cli(LearnerThroughputConfig))

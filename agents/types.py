@@ -32,6 +32,8 @@ class Transitions(NamedTuple):
         next_observation: [B, observation_dim] float32.
         achieved_goal: [B, goal_dim] float32, achieved goal after the step (t + 1).
         relabelled: [B] bool, whether the goal was replaced.
+        episode: [B] int32 index of the episode in its store.
+        step: [B] int32 step t of the transition.
     """
 
     observation: jax.Array
@@ -41,3 +43,5 @@ class Transitions(NamedTuple):
     next_observation: jax.Array
     achieved_goal: jax.Array
     relabelled: jax.Array
+    episode: jax.Array
+    step: jax.Array

@@ -35,18 +35,32 @@ class Agent:
             self.trace_counts["train_cycle"] += 1  # runs only while tracing
             return self.learner.train_cycle(state, replay)
 
+        cvae_config = config.cvae
+
         def act(params: PolicyParams, observation, goal, key, explore: bool):
             self.trace_counts["act"] += 1
             action = self.learner.policy(params, observation, goal)
             if explore:
-                action = acting.explore(
-                    key, action, config.noise_eps, config.random_eps, config.max_u
-                )
+                noise_eps, random_eps = config.noise_eps, config.random_eps
+                if cvae_config.variance_exploration:
+                    sample_key, key = jax.random.split(key)
+                    condition = self.learner.preprocess(params, observation, goal)
+                    samples = self.learner.cvae.sample(
+                        params.cvae_params, condition, sample_key, cvae_config.exploration_samples
+                    )
+                    scale = acting.variance_noise_scale(
+                        samples, params.cvae_variance_mean, cvae_config.noise_scale_range
+                    )
+                    noise_eps = noise_eps * scale
+                    if cvae_config.scale_random_eps:
+                        random_eps = jnp.clip(random_eps * scale.mean(-1, keepdims=True), 0, 1)
+                action = acting.explore(key, action, noise_eps, random_eps, config.max_u)
             return action
 
         self.train_cycle = jax.jit(train_cycle)
         self.act = jax.jit(act, static_argnames="explore")
-        self.add = jax.jit(replay_lib.add)
+        # The old replay is never used again: donate its buffers so the write happens in place.
+        self.add = jax.jit(replay_lib.add, donate_argnums=0)
         self.update_normalizer = jax.jit(self.learner.update_normalizer)
 
     def policy_fn(self, params: PolicyParams):
@@ -189,6 +203,8 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         best_success = float(payload["best_success"])
     elif config.init_from is not None:
         state = load_policy_into(state, config.init_from)
+    if not resuming and config.agent.cvae.init_from:
+        state = load_cvae_into(state, agent, config.agent.cvae.init_from)
     log = io.MetricsLog(run_dir / "metrics.jsonl", keep_until_epoch=start_epoch - 1)
 
     episode_steps = config.num_envs * spec.episode_length
@@ -277,11 +293,35 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     }
 
 
+def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
+    """Replaces the run's CVAE with one saved by another run (`cvae.pkl` or its run dir)."""
+    from agents.cvae.learning import load_cvae
+
+    if agent.learner.cvae is None:
+        raise ValueError("agent.cvae.init_from needs --agent.cvae.enabled")
+    path = pathlib.Path(path)
+    if path.is_dir():
+        path = path / "checkpoints" / "cvae.pkl"
+    cvae_state, _ = load_cvae(path, agent.learner.cvae)
+    return state._replace(cvae_state=cvae_state)
+
+
 def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
-    """Writes the success plot and (optionally) a video of the final policy."""
+    """Writes the success plot, the CVAE alone and (optionally) a video of the final policy."""
     from experiments import plot
 
     outputs = {"plot": str(plot.plot_runs([config.run_dir], config.run_dir / "success_rate.png"))}
+    if agent.learner.cvae is not None:
+        from agents.cvae.learning import save_cvae
+
+        normalizer = (state.observation_stats, state.goal_stats)
+        path = save_cvae(
+            config.run_dir / "checkpoints" / "cvae.pkl",
+            state.cvae_state,
+            agent.learner.cvae,
+            normalizer,
+        )
+        outputs["cvae"] = str(path)
     if config.video:
         from experiments import render
 

@@ -3,6 +3,8 @@
 import dataclasses
 from typing import Literal
 
+from agents.cvae.config import CVAEConfig
+
 STRATEGIES = ("future", "final", "episode", "none")
 
 
@@ -46,6 +48,8 @@ class DDPGConfig:
     """Observations and goals are clipped to +-clip_obs before normalisation."""
     max_u: float = 1.0
     """Largest absolute action."""
+    cvae: CVAEConfig = dataclasses.field(default_factory=CVAEConfig)
+    """The CVAE over actions and its guidance (off by default: vanilla DDPG + HER)."""
 
     @property
     def future_p(self) -> float:
@@ -90,4 +94,5 @@ class DDPGConfig:
             raise ValueError(f"agent.replay_k must be non-negative, got {self.replay_k}")
         if not self.hidden_sizes or any(h < 1 for h in self.hidden_sizes):
             raise ValueError(f"agent.hidden_sizes must be positive widths, got {self.hidden_sizes}")
+        self.cvae.validate()
         return self

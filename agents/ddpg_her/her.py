@@ -60,6 +60,8 @@ def gather(episodes: Episodes, episode, t, goal_t, relabelled, reward_fn: Callab
         next_observation=episodes.observation[episode, t + 1],
         achieved_goal=achieved_next,
         relabelled=relabelled,
+        episode=episode,
+        step=t,
     )
 
 

@@ -15,6 +15,9 @@ import jax.numpy as jnp
 import optax
 
 from agents import normalization
+from agents.cvae import data as cvae_data
+from agents.cvae import losses as cvae_losses
+from agents.cvae.learning import CVAE, CVAEState, make_cvae
 from agents.ddpg_her import her, losses
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.networks import make_networks
@@ -36,14 +39,18 @@ class TrainingState(NamedTuple):
     goal_stats: normalization.RunningStatistics
     key: jax.Array
     steps: jax.Array
+    cvae_state: CVAEState | None = None
+    kl_log_alpha: jax.Array | None = None
 
 
 class PolicyParams(NamedTuple):
-    """What acting needs: the actor and the normaliser statistics."""
+    """What acting needs: the actor, the normaliser statistics and (if it guides) the CVAE."""
 
     actor_params: dict
     observation_stats: normalization.RunningStatistics
     goal_stats: normalization.RunningStatistics
+    cvae_params: dict | None = None
+    cvae_variance_mean: jax.Array | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -69,10 +76,30 @@ class Learner:
     target_update: Callable
     config: DDPGConfig
     goal_spec: GoalSpec
+    cvae: CVAE | None = None
 
 
 def policy_params(state: TrainingState) -> PolicyParams:
-    return PolicyParams(state.actor_params, state.observation_stats, state.goal_stats)
+    cvae = state.cvae_state
+    return PolicyParams(
+        state.actor_params,
+        state.observation_stats,
+        state.goal_stats,
+        None if cvae is None else cvae.params,
+        None if cvae is None else cvae.variance_mean,
+    )
+
+
+def kl_weight(config: DDPGConfig, state: TrainingState):
+    """alpha of the KL term: fixed, linearly decayed over cycles, or tuned (log_alpha)."""
+    cvae_config = config.cvae
+    if cvae_config.kl_target is not None:
+        return jnp.exp(state.kl_log_alpha)
+    alpha = jnp.asarray(cvae_config.kl_weight, jnp.float32)
+    if cvae_config.kl_weight_decay_cycles:
+        cycles = state.steps // config.n_batches
+        alpha = alpha * jnp.maximum(0.0, 1.0 - cycles / cvae_config.kl_weight_decay_cycles)
+    return alpha
 
 
 def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
@@ -80,6 +107,12 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
     config.validate()
     networks = make_networks(config, goal_spec.action_dim)
     discount = config.discount(goal_spec.episode_length)
+    cvae_config = config.cvae
+    condition_dim = goal_spec.observation_dim + goal_spec.goal_dim
+    cvae = (
+        make_cvae(cvae_config, condition_dim, goal_spec.action_dim) if cvae_config.enabled else None
+    )
+    use_kl = cvae is not None and cvae_config.kl_weight > 0
     actor_optimizer = optax.adam(config.actor_learning_rate)
     critic_optimizer = optax.adam(config.critic_learning_rate)
 
@@ -117,10 +150,31 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             goal_stats=normalization.init_statistics(goal_spec.goal_dim),
             key=state_key,
             steps=jnp.zeros((), jnp.int32),
+            cvae_state=None if cvae is None else cvae.init(jax.random.fold_in(key, 7)),
+            kl_log_alpha=(
+                jnp.log(jnp.asarray(max(cvae_config.kl_weight, 1e-8), jnp.float32))
+                if use_kl
+                else None
+            ),
         )
 
-    def sgd_step(state: TrainingState, batch: Transitions):
+    def kl_term(cvae_params, condition, policy_mean, key):
+        """KL(pi~ || p(a | s, g)) per example [B]; the CVAE gets no gradient."""
+        cvae_params = jax.lax.stop_gradient(cvae_params)
+        std = cvae_config.policy_std
+        if cvae_config.kl_estimator == "moment":
+            samples = cvae.sample(cvae_params, condition, key, cvae_config.kl_samples)
+            return cvae_losses.moment_matched_kl(policy_mean, std, samples)
+
+        def log_prob(actions, sample_key):
+            return cvae.log_prob(cvae_params, condition, actions, sample_key)
+
+        return cvae_losses.monte_carlo_kl(policy_mean, std, log_prob, key, cvae_config.kl_samples)
+
+    def sgd_step(state: TrainingState, batch: Transitions, cvae_weights=None):
         params = policy_params(state)
+        key, cvae_key, kl_key = jax.random.split(state.key, 3)
+        state = state._replace(key=key)
         inputs = preprocess(params, batch.observation, batch.goal)
         next_inputs = preprocess(params, batch.next_observation, batch.goal)
         next_action = networks.actor_apply(state.target_actor_params, next_inputs)
@@ -131,6 +185,9 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             q = networks.critic_apply(critic_params, inputs, batch.action)
             return losses.critic_loss(q, target), q
 
+        condition = jax.lax.stop_gradient(inputs)
+        alpha = kl_weight(config, state) if use_kl else 0.0
+
         def actor_loss_fn(actor_params):
             action = networks.actor_apply(actor_params, inputs)
 
@@ -139,12 +196,16 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
 
             q_policy, dq_da = jax.value_and_grad(q_sum)(action)
             loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
-            return loss, q_policy / action.shape[0]
+            kl = jnp.zeros(())
+            if use_kl:
+                kl = jnp.mean(kl_term(state.cvae_state.params, condition, action, kl_key))
+                loss = loss + alpha * kl
+            return loss, (q_policy / action.shape[0], kl)
 
         (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
             state.critic_params
         )
-        (actor_loss, q_policy), actor_grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(
+        (actor_loss, (q_policy, kl)), actor_grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(
             state.actor_params
         )
         critic_updates, critic_opt_state = critic_optimizer.update(
@@ -167,6 +228,21 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             "her/relabelled_fraction": jnp.mean(batch.relabelled.astype(jnp.float32)),
             "her/reward": jnp.mean(batch.reward),
         }
+        if cvae is not None:
+            weights = jnp.ones_like(batch.reward) if cvae_weights is None else cvae_weights
+            cvae_state, cvae_metrics = cvae.train_step(
+                state.cvae_state, condition, batch.action, weights, cvae_key
+            )
+            state = state._replace(cvae_state=cvae_state)
+            metrics.update(cvae_metrics)
+        if use_kl:
+            metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
+            if cvae_config.kl_target is not None:
+                # As SPiRL: raise alpha while the KL exceeds its target, lower it below.
+                log_alpha = state.kl_log_alpha + config.actor_learning_rate * (
+                    jax.lax.stop_gradient(kl) - cvae_config.kl_target
+                )
+                state = state._replace(kl_log_alpha=log_alpha)
         return state, metrics
 
     def target_update(state: TrainingState) -> TrainingState:
@@ -191,7 +267,19 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
                 config.future_p,
                 goal_spec.reward_fn,
             )
-            return sgd_step(carry._replace(key=key), batch)
+            weights = None
+            if cvae is not None:
+                weights = cvae_data.transition_weights(
+                    cvae_config,
+                    replay.episodes,
+                    batch.episode,
+                    batch.step,
+                    batch.goal,
+                    goal_spec.success_fn,
+                    goal_spec.reward_fn,
+                    discount,
+                )
+            return sgd_step(carry._replace(key=key), batch, weights)
 
         state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
         return target_update(state), jax.tree.map(jnp.mean, metrics)
@@ -227,4 +315,5 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
         target_update=target_update,
         config=config,
         goal_spec=goal_spec,
+        cvae=cvae,
     )

@@ -74,6 +74,8 @@ def _transitions(rng, batch=32):
         next_observation=jnp.asarray(rng.normal(size=(batch, 6)), jnp.float32),
         achieved_goal=jnp.asarray(rng.normal(size=(batch, 3)), jnp.float32),
         relabelled=jnp.zeros(batch, bool),
+        episode=jnp.zeros(batch, jnp.int32),
+        step=jnp.zeros(batch, jnp.int32),
     )
 
 

@@ -1,0 +1,86 @@
+"""CVAE settings and the two guidance mechanisms (all off by default)."""
+
+import dataclasses
+from typing import Literal
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class CVAEConfig:
+    """The conditional VAE p(a | s, g) and how it guides the learner."""
+
+    enabled: bool = False
+    """Train a CVAE beside the critic and actor (needed by either guidance)."""
+    latent_dim: int | None = None
+    """Latent size; None means 2 x action_dim (BCQ's choice)."""
+    hidden_sizes: tuple[int, ...] = (256, 256)
+    """Hidden widths of the encoder, prior and decoder MLPs."""
+    learning_rate: float = 1e-3
+    """Adam learning rate of the CVAE."""
+    beta: float = 1.0
+    """Weight of KL(q(z | a, s, g) || p(z | s, g)) in the ELBO."""
+    objective: Literal["elbo", "iwae"] = "elbo"
+    """Training bound: the ELBO, or the importance-weighted bound with `iwae_samples`."""
+    iwae_samples: int = 8
+    """K of the IWAE bound (training and log p(a | s, g) estimates)."""
+    data: Literal["reached", "all_weighted"] = "reached"
+    """Training data: transitions whose goal is reached later in the episode (original goals
+    of successful runs and `future` hindsight goals alike), or every transition weighted by
+    normalised exp(weight_temperature x return-to-go) (the dense-reward variant)."""
+    time_decay: float = 0.0
+    """Weight exp(-time_decay x steps until the goal is reached): favour fast successes."""
+    weight_temperature: float = 1.0
+    """Temperature of the return-to-go weights of `data=all_weighted`."""
+    frozen: bool = False
+    """Keep the CVAE's parameters fixed (a CVAE carried over from another run)."""
+    init_from: str | None = None
+    """Load the CVAE from a run directory or checkpoint (transfer across goal settings/tasks)."""
+
+    # Guidance 1: exploration noise scaled by the CVAE's action variance.
+    variance_exploration: bool = False
+    """Scale the exploration noise by the spread of M actions sampled from p(a | s, g)."""
+    exploration_samples: int = 16
+    """M, the samples whose per-dimension variance sets the noise scale."""
+    noise_scale_range: tuple[float, float] = (0.25, 2.0)
+    """Clip of the noise scale sqrt(variance / running mean variance)."""
+    scale_random_eps: bool = False
+    """Also scale the random-action probability by the mean noise scale."""
+
+    # Guidance 2: alpha * KL(pi~(a | s, g) || p(a | s, g)) in the actor loss.
+    kl_weight: float = 0.0
+    """alpha; 0 disables the term. With `kl_target` set it is the initial alpha."""
+    kl_estimator: Literal["moment", "monte_carlo"] = "moment"
+    """KL estimate: closed form against a moment-matched Gaussian of CVAE samples, or Monte
+    Carlo from samples of pi~ with log p(a | s, g) from the IWAE bound."""
+    kl_samples: int = 16
+    """Samples of the KL estimate (CVAE samples or pi~ samples)."""
+    policy_std: float = 0.2
+    """Std of pi~ = N(mu(s, g), policy_std^2) (default: the exploration noise)."""
+    kl_target: float | None = None
+    """Tune alpha automatically toward this KL (as SPiRL tunes its prior weight)."""
+    kl_weight_decay_cycles: int | None = None
+    """Schedule: alpha decays linearly to 0 over this many training cycles."""
+
+    @property
+    def guides(self) -> bool:
+        return self.variance_exploration or self.kl_weight > 0
+
+    def validate(self) -> "CVAEConfig":
+        """Returns self, or raises ValueError naming the first bad setting."""
+        if self.guides and not self.enabled:
+            raise ValueError("CVAE guidance needs --agent.cvae.enabled")
+        for name in ("learning_rate", "iwae_samples", "exploration_samples", "kl_samples"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"agent.cvae.{name} must be positive, got {getattr(self, name)}")
+        for name in ("beta", "kl_weight", "time_decay", "policy_std"):
+            if not getattr(self, name) >= 0:
+                raise ValueError(f"agent.cvae.{name} must be >= 0, got {getattr(self, name)}")
+        low, high = self.noise_scale_range
+        if not 0 < low <= high:
+            raise ValueError(
+                f"agent.cvae.noise_scale_range must be 0 < low <= high, got {low, high}"
+            )
+        if self.latent_dim is not None and self.latent_dim < 1:
+            raise ValueError(f"agent.cvae.latent_dim must be positive, got {self.latent_dim}")
+        if self.kl_target is not None and self.kl_weight <= 0:
+            raise ValueError("agent.cvae.kl_target needs an initial agent.cvae.kl_weight > 0")
+        return self

@@ -1,0 +1,160 @@
+"""The CVAE learner: state, one training step, sampling, and its own checkpoints.
+
+Self-contained: `make_cvae(config, condition_dim, action_dim)` gives pure functions over a
+`CVAEState`; `save_cvae` / `load_cvae` write and read it alone, so a CVAE trained in one run can
+be carried into another (other goal settings, another task with the same sizes).
+"""
+
+import dataclasses
+import pathlib
+import pickle
+from collections.abc import Callable
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from agents.cvae import losses
+from agents.cvae.config import CVAEConfig
+from agents.cvae.networks import make_cvae_networks
+
+CVAE_FORMAT = "cvae-her-cvae/1"
+
+
+class CVAEState(NamedTuple):
+    """Parameters, optimiser state and the running mean of the sampled-action variance."""
+
+    params: dict
+    opt_state: optax.OptState
+    variance_mean: jax.Array  # [A], for the variance-scaled exploration noise
+    steps: jax.Array
+
+
+@dataclasses.dataclass(frozen=True)
+class CVAE:
+    """Pure functions of the CVAE.
+
+    Attributes:
+        init: `key -> CVAEState`.
+        loss: `(params, condition [B, C], action [B, A], weights [B], key) -> (loss, metrics)`.
+        train_step: `(state, condition, action, weights, key) -> (state, metrics)`.
+        sample: `(params, condition [B, C], key, num_samples) -> actions [M, B, A]`.
+        log_prob: `(params, condition, action, key) -> [B]` IWAE estimate of log p(a | s, g).
+    """
+
+    init: Callable
+    loss: Callable
+    train_step: Callable
+    sample: Callable
+    log_prob: Callable
+    config: CVAEConfig
+    condition_dim: int
+    action_dim: int
+
+
+def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
+    """Builds the CVAE's pure functions."""
+    latent_dim = config.latent_dim or 2 * action_dim
+    networks = make_cvae_networks(config.hidden_sizes, latent_dim, action_dim)
+    optimizer = optax.adam(config.learning_rate)
+
+    def init(key) -> CVAEState:
+        params = networks.init(key, jnp.zeros((1, condition_dim)), jnp.zeros((1, action_dim)))
+        return CVAEState(
+            params,
+            optimizer.init(params),
+            jnp.full((action_dim,), 0.1, jnp.float32),
+            jnp.zeros((), jnp.int32),
+        )
+
+    def loss(params, condition, action, weights, key):
+        if config.objective == "iwae":
+            value, log_prob = losses.iwae_loss(
+                params, networks, condition, action, weights, key, config.iwae_samples
+            )
+            return value, {"cvae/log_prob": losses.weighted_mean(log_prob, weights)}
+        value, (log_likelihood, kl) = losses.elbo_loss(
+            params, networks, condition, action, weights, key, config.beta
+        )
+        return value, {
+            "cvae/reconstruction": losses.weighted_mean(log_likelihood, weights),
+            "cvae/kl": losses.weighted_mean(kl, weights),
+        }
+
+    def sample(params, condition, key, num_samples: int):
+        return losses.sample_actions(params, networks, condition, key, num_samples)
+
+    def log_prob(params, condition, action, key):
+        return losses.iwae_log_prob(params, networks, condition, action, key, config.iwae_samples)
+
+    def train_step(state: CVAEState, condition, action, weights, key):
+        loss_key, sample_key = jax.random.split(key)
+        (value, metrics), grads = jax.value_and_grad(loss, has_aux=True)(
+            state.params, condition, action, weights, loss_key
+        )
+        updates, opt_state = optimizer.update(grads, state.opt_state)
+        params = optax.apply_updates(state.params, updates)
+        # Running mean of the per-dimension variance of sampled actions (noise scale's unit).
+        samples = sample(params, condition, sample_key, config.exploration_samples)
+        variance = jnp.mean(jnp.var(samples, axis=0), axis=0)
+        variance_mean = 0.99 * state.variance_mean + 0.01 * variance
+        if config.frozen:
+            params, opt_state = state.params, state.opt_state
+        new_state = CVAEState(params, opt_state, variance_mean, state.steps + 1)
+        metrics = {
+            "cvae/loss": value,
+            "cvae/data_fraction": jnp.mean((weights > 0).astype(jnp.float32)),
+            "cvae/action_variance": jnp.mean(variance),
+            **metrics,
+        }
+        return new_state, metrics
+
+    return CVAE(init, loss, train_step, sample, log_prob, config, condition_dim, action_dim)
+
+
+def save_cvae(path: pathlib.Path, state: CVAEState, cvae: CVAE, normalizer=None) -> pathlib.Path:
+    """Writes a CVAE alone (with the normaliser statistics its conditions were built with)."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "format": CVAE_FORMAT,
+        "config": dataclasses.asdict(cvae.config),
+        "condition_dim": cvae.condition_dim,
+        "action_dim": cvae.action_dim,
+        "state": jax.tree.map(np.asarray, state),
+        "normalizer": None if normalizer is None else jax.tree.map(np.asarray, normalizer),
+    }
+    temporary = path.with_suffix(".tmp")
+    temporary.write_bytes(pickle.dumps(payload, protocol=5))
+    temporary.replace(path)
+    return path
+
+
+def load_cvae(path: pathlib.Path, cvae: CVAE) -> tuple[CVAEState, object]:
+    """Reads a CVAE saved by `save_cvae` into the shapes of `cvae`.
+
+    Raises:
+        ValueError: the file is missing, corrupt, or its sizes differ from `cvae`'s.
+    """
+    path = pathlib.Path(path)
+    try:
+        payload = pickle.loads(path.read_bytes())
+    except Exception as error:
+        raise ValueError(f"cannot read CVAE checkpoint {path}: {error!r}") from None
+    if not isinstance(payload, dict) or payload.get("format") != CVAE_FORMAT:
+        raise ValueError(f"{path} is not a CVAE checkpoint ({CVAE_FORMAT})")
+    if (payload["condition_dim"], payload["action_dim"]) != (cvae.condition_dim, cvae.action_dim):
+        raise ValueError(
+            f"CVAE {path} was trained on conditions {payload['condition_dim']} / actions "
+            f"{payload['action_dim']}, this run has {cvae.condition_dim} / {cvae.action_dim}"
+        )
+    template = cvae.init(jax.random.PRNGKey(0))
+    leaves, treedef = jax.tree.flatten(template)
+    saved = treedef.flatten_up_to(payload["state"])
+    for expected, value in zip(leaves, saved):
+        if np.shape(value) != np.shape(expected):
+            raise ValueError(f"CVAE {path} has other layer sizes than this run's CVAE")
+    state = jax.tree.unflatten(treedef, [jnp.asarray(v) for v in saved])
+    return state, payload["normalizer"]

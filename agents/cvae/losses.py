@@ -1,0 +1,109 @@
+"""CVAE objectives and the KL estimators of the guidance, as top-level pure functions.
+
+ELBO (Kingma & Welling 2014; conditional form, Sohn et al. 2015):
+  log p(a | s, g) >= E_q[log p(a | z, s, g)] - KL(q(z | a, s, g) || p(z | s, g)).
+IWAE (Burda, Grosse & Salakhutdinov 2016): log (1/K) sum_k p(a | z_k) p(z_k) / q(z_k | a),
+z_k ~ q, a tighter bound that rises with K; it also estimates log p(a | s, g).
+"""
+
+import jax
+import jax.numpy as jnp
+
+from agents.cvae.networks import CVAENetworks, gaussian
+
+
+def elbo_terms(params, networks: CVAENetworks, condition, action, key):
+    """Per-example reconstruction log-likelihood and KL, each [B]."""
+    q_mean, q_std = networks.encode(params, condition, action)
+    z = q_mean + q_std * jax.random.normal(key, q_mean.shape)
+    d_mean, d_std = networks.decode(params, condition, z)
+    log_likelihood = gaussian(d_mean, d_std).log_prob(action)
+    p_mean, p_std = networks.prior(params, condition)
+    kl = gaussian(q_mean, q_std).kl_divergence(gaussian(p_mean, p_std))
+    return log_likelihood, kl
+
+
+def weighted_mean(values, weights):
+    return jnp.sum(values * weights) / jnp.maximum(jnp.sum(weights), 1e-8)
+
+
+def elbo_loss(params, networks, condition, action, weights, key, beta: float = 1.0):
+    """-E_q[log p(a | z, s, g)] + beta KL(q || p), weighted mean over the batch.
+
+    Args:
+        condition: [B, C] normalised (observation, goal).
+        action: [B, A].
+        weights: [B] non-negative data weights (0 drops a transition).
+    """
+    log_likelihood, kl = elbo_terms(params, networks, condition, action, key)
+    return weighted_mean(-log_likelihood + beta * kl, weights), (log_likelihood, kl)
+
+
+def iwae_log_prob(params, networks, condition, action, key, num_samples: int):
+    """The IWAE estimate of log p(a | s, g) with K = num_samples, [B]."""
+    q_mean, q_std = networks.encode(params, condition, action)
+    z = q_mean + q_std * jax.random.normal(key, (num_samples,) + q_mean.shape)  # [K, B, Z]
+    posterior = gaussian(q_mean, q_std)
+    p_mean, p_std = networks.prior(params, condition)
+    prior = gaussian(p_mean, p_std)
+
+    def log_weight(z_k):
+        d_mean, d_std = networks.decode(params, condition, z_k)
+        return (
+            gaussian(d_mean, d_std).log_prob(action) + prior.log_prob(z_k) - posterior.log_prob(z_k)
+        )
+
+    log_weights = jax.vmap(log_weight)(z)  # [K, B]
+    return jax.nn.logsumexp(log_weights, axis=0) - jnp.log(num_samples)
+
+
+def iwae_loss(params, networks, condition, action, weights, key, num_samples: int):
+    """Negative weighted IWAE bound."""
+    log_prob = iwae_log_prob(params, networks, condition, action, key, num_samples)
+    return weighted_mean(-log_prob, weights), log_prob
+
+
+def sample_actions(params, networks: CVAENetworks, condition, key, num_samples: int):
+    """Actions from p(a | s, g): z from the conditional prior, then the decoder, [M, B, A]."""
+    prior_key, decoder_key = jax.random.split(key)
+    p_mean, p_std = networks.prior(params, condition)
+    z = p_mean + p_std * jax.random.normal(prior_key, (num_samples,) + p_mean.shape)
+    d_mean, d_std = jax.vmap(lambda z_m: networks.decode(params, condition, z_m))(z)
+    actions = d_mean + d_std * jax.random.normal(decoder_key, d_mean.shape)
+    return jnp.clip(actions, -1.0, 1.0)
+
+
+def gaussian_kl(mean_p, std_p, mean_q, std_q):
+    """KL(N(mean_p, std_p^2) || N(mean_q, std_q^2)) for diagonal Gaussians, summed: [B]."""
+    variance_ratio = jnp.square(std_p / std_q)
+    difference = jnp.square((mean_p - mean_q) / std_q)
+    return 0.5 * jnp.sum(variance_ratio + difference - 1.0 - jnp.log(variance_ratio), axis=-1)
+
+
+def moment_matched_kl(policy_mean, policy_std, cvae_samples, min_std: float = 1e-3):
+    """KL(pi~ || N(m, v)) with m, v the per-dimension moments of CVAE samples [M, B, A].
+
+    Differentiable in `policy_mean`; no gradient reaches the samples (the CVAE).
+    """
+    samples = jax.lax.stop_gradient(cvae_samples)
+    mean = samples.mean(axis=0)
+    std = jnp.maximum(samples.std(axis=0), min_std)
+    return gaussian_kl(policy_mean, jnp.broadcast_to(policy_std, policy_mean.shape), mean, std)
+
+
+def monte_carlo_kl(policy_mean, policy_std, log_prob_fn, key, num_samples: int):
+    """E_{a ~ pi~}[log pi~(a) - log p(a | s, g)] from `num_samples` reparameterised samples.
+
+    Args:
+        policy_mean: [B, A] mu(s, g).
+        policy_std: scalar or [A].
+        log_prob_fn: `(actions [B, A], key) -> log p(a | s, g) [B]`, e.g. the IWAE estimate
+            with the CVAE's parameters held fixed.
+    """
+    std = jnp.broadcast_to(policy_std, policy_mean.shape)
+    keys = jax.random.split(key, num_samples + 1)
+    noise = jax.random.normal(keys[0], (num_samples,) + policy_mean.shape)
+    actions = policy_mean + std * noise  # [M, B, A]
+    log_policy = jax.vmap(lambda a: gaussian(policy_mean, std).log_prob(a))(actions)
+    log_prior = jax.vmap(log_prob_fn)(actions, keys[1:])
+    return jnp.mean(log_policy - log_prior, axis=0)

@@ -1,0 +1,260 @@
+"""The CVAE over actions: multi-modality, bounds, KL estimators, guidance, data filter."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from agents.cvae import data as cvae_data
+from agents.cvae import losses
+from agents.cvae.config import CVAEConfig
+from agents.cvae.learning import load_cvae, make_cvae, save_cvae
+from agents.ddpg_her import acting
+from agents.types import Episodes
+from tasks.common.goals import position_goal_fns
+
+TOY = CVAEConfig(enabled=True, hidden_sizes=(64, 64), latent_dim=2)
+
+
+def _train(config, make_batch, steps, seed=0):
+    cvae = make_cvae(config, 1, 1)
+    state = cvae.init(jax.random.PRNGKey(seed))
+    step = jax.jit(cvae.train_step)
+    rng = np.random.default_rng(seed)
+    for i in range(steps):
+        condition, action = make_batch(rng)
+        state, _ = step(state, condition, action, jnp.ones(len(action)), jax.random.PRNGKey(i))
+    return cvae, state
+
+
+def _bimodal(rng, size=256):
+    condition = rng.uniform(-1, 1, (size, 1)).astype(np.float32)
+    sign = np.where(rng.uniform(size=(size, 1)) < 0.7, 1.0, -1.0)
+    action = 0.2 * condition + 0.5 * sign + 0.05 * rng.normal(size=(size, 1))
+    return condition, action.astype(np.float32)
+
+
+@pytest.fixture(scope="module")
+def bimodal_cvae():
+    return _train(TOY, _bimodal, 2500)
+
+
+def test_samples_cover_both_modes_where_a_gaussian_cannot(bimodal_cvae):
+    cvae, state = bimodal_cvae
+    condition = np.full((4000, 1), 0.3, np.float32)
+    samples = np.asarray(cvae.sample(state.params, condition, jax.random.PRNGKey(1), 1))[0, :, 0]
+    upper, lower = 0.06 + 0.5, 0.06 - 0.5  # the two modes at c = 0.3
+    near_upper = np.mean(np.abs(samples - upper) < 0.15)
+    near_lower = np.mean(np.abs(samples - lower) < 0.15)
+    between = np.mean(np.abs(samples - 0.06) < 0.15)
+    assert 0.55 < near_upper < 0.85 and 0.15 < near_lower < 0.4
+    assert near_upper + near_lower > 0.75
+    # The best single Gaussian for p(a | c = 0.3) (the mixture's mean and variance) puts far
+    # more mass between the modes: mean 0.26, variance 0.7 * 0.3 * 1^2 + 0.05^2.
+    from scipy import stats
+
+    fitted = stats.norm(0.7 * upper + 0.3 * lower, np.sqrt(0.21 + 0.05**2))
+    gaussian_between = fitted.cdf(0.21) - fitted.cdf(-0.09)
+    assert gaussian_between > 0.2
+    assert between < 0.5 * gaussian_between
+
+
+def test_iwae_bound_is_above_the_elbo_and_rises_with_k(bimodal_cvae):
+    cvae, state = bimodal_cvae
+    condition, action = _bimodal(np.random.default_rng(3), 2000)
+    from agents.cvae.networks import make_cvae_networks
+
+    nets = make_cvae_networks(TOY.hidden_sizes, 2, 1)
+    key = jax.random.PRNGKey(4)
+    log_likelihood, kl = losses.elbo_terms(state.params, nets, condition, action, key)
+    elbo = float(jnp.mean(log_likelihood - kl))
+    bounds = [
+        float(jnp.mean(losses.iwae_log_prob(state.params, nets, condition, action, key, k)))
+        for k in (1, 4, 32)
+    ]
+    assert abs(bounds[0] - elbo) < 0.05  # K = 1 is the ELBO (in expectation)
+    assert bounds[1] > elbo and bounds[2] > bounds[1]
+
+
+def test_kl_estimators_agree_with_the_closed_form():
+    rng = np.random.default_rng(0)
+    policy_mean = jnp.asarray(rng.normal(size=(64, 3)), jnp.float32)
+    prior_mean = jnp.asarray(rng.normal(size=(64, 3)), jnp.float32)
+    prior_std = jnp.asarray(rng.uniform(0.3, 0.8, (64, 3)), jnp.float32)
+    exact = losses.gaussian_kl(policy_mean, 0.2 * jnp.ones_like(policy_mean), prior_mean, prior_std)
+    samples = prior_mean + prior_std * jax.random.normal(jax.random.PRNGKey(1), (20000, 64, 3))
+    moment = losses.moment_matched_kl(policy_mean, 0.2, samples)
+    np.testing.assert_allclose(moment, exact, rtol=0.05, atol=0.05)
+
+    def log_prob(actions, key):
+        from agents.cvae.networks import gaussian
+
+        return gaussian(prior_mean, prior_std).log_prob(actions)
+
+    monte_carlo = losses.monte_carlo_kl(policy_mean, 0.2, log_prob, jax.random.PRNGKey(2), 4000)
+    np.testing.assert_allclose(monte_carlo, exact, rtol=0.05, atol=0.1)
+
+
+def test_kl_gradient_moves_the_policy_toward_the_cvae_mode():
+    def unimodal(rng, size=256):
+        condition = rng.uniform(-1, 1, (size, 1)).astype(np.float32)
+        return condition, (0.5 + 0.05 * rng.normal(size=(size, 1))).astype(np.float32)
+
+    cvae, state = _train(TOY, unimodal, 800)
+    condition = jnp.zeros((32, 1))
+    for estimator in ("moment", "monte_carlo"):
+
+        def kl(mean, estimator=estimator):
+            if estimator == "moment":
+                samples = cvae.sample(state.params, condition, jax.random.PRNGKey(0), 64)
+                return jnp.mean(losses.moment_matched_kl(mean, 0.2, samples))
+            return jnp.mean(
+                losses.monte_carlo_kl(
+                    mean,
+                    0.2,
+                    lambda a, k: cvae.log_prob(state.params, condition, a, k),
+                    jax.random.PRNGKey(0),
+                    32,
+                )
+            )
+
+        mean = jnp.zeros((32, 1))
+        for _ in range(30):
+            mean = mean - 0.0005 * jax.grad(kl)(mean) * 32  # stable for a CVAE std near 0.05
+        assert 0.3 < float(mean.mean()) < 0.7, estimator
+
+
+def test_variance_scaled_noise_is_larger_where_the_data_is_spread():
+    def heteroscedastic(rng, size=256):
+        condition = rng.uniform(-1, 1, (size, 1)).astype(np.float32)
+        spread = np.where(condition > 0, 0.4, 0.02)
+        return condition, (spread * rng.normal(size=(size, 1))).astype(np.float32)
+
+    cvae, state = _train(TOY, heteroscedastic, 1500)
+    conditions = jnp.array([[-0.5], [0.5]] * 16, jnp.float32)
+    samples = cvae.sample(state.params, conditions, jax.random.PRNGKey(0), 64)
+    scale = np.asarray(acting.variance_noise_scale(samples, state.variance_mean, (0.25, 2.0)))
+    assert scale[1::2].mean() > 2 * scale[0::2].mean()
+
+
+def test_data_filter_selects_exactly_the_reached_transitions():
+    _, success_fn = position_goal_fns(0.05, "sparse")
+    reward_fn, _ = position_goal_fns(0.05, "sparse")
+    length = 4
+    achieved = np.zeros((2, length + 1, 3), np.float32)
+    achieved[0, :, 0] = [0.0, 0.1, 0.2, 0.3, 0.4]  # episode 0 moves along x
+    achieved[1, :, 0] = 9.0  # episode 1 never moves
+    episodes = Episodes(
+        np.zeros((2, length + 1, 2), np.float32),
+        achieved,
+        np.zeros((2, length, 3), np.float32),
+        np.zeros((2, length, 1), np.float32),
+    )
+    episode = jnp.array([0, 0, 0, 0, 1, 1])
+    step = jnp.array([0, 2, 3, 1, 0, 3])
+    goal = jnp.array(
+        [[0.3, 0, 0], [0.3, 0, 0], [0.3, 0, 0], [0.1, 0, 0], [9, 0, 0], [0, 0, 0]], jnp.float32
+    )
+    reached, steps_to_goal = cvae_data.reached_later(episodes, episode, step, goal, success_fn)
+    # 0.3 is achieved at t' = 3: from t = 0 (3 steps) and t = 2 (1 step), not from t = 3.
+    # 0.1 is achieved at t' = 1, before t = 1 + 1: not later. Episode 1 sits at its goal 9.
+    assert reached.tolist() == [True, True, False, False, True, False]
+    assert steps_to_goal.tolist() == [3, 1, 0, 0, 1, 0]
+    config = dataclasses.replace(TOY, time_decay=0.5)
+    weights = cvae_data.transition_weights(
+        config, episodes, episode, step, goal, success_fn, reward_fn, 0.98
+    )
+    np.testing.assert_allclose(weights, [np.exp(-1.0), 1, 0, 0, 1, 0], rtol=1e-6)
+    dense = cvae_data.transition_weights(
+        dataclasses.replace(TOY, data="all_weighted"),
+        episodes,
+        episode,
+        step,
+        goal,
+        success_fn,
+        reward_fn,
+        0.98,
+    )
+    assert float(jnp.mean(dense)) == pytest.approx(1.0, rel=1e-5)
+    assert float(dense[4]) > float(dense[5])  # at the goal all the way beats never
+
+
+def test_cvae_checkpoint_round_trip_and_mismatch(tmp_path, bimodal_cvae):
+    cvae, state = bimodal_cvae
+    path = save_cvae(tmp_path / "cvae.pkl", state, cvae)
+    loaded, _ = load_cvae(path, cvae)
+    for a, b in zip(jax.tree.leaves(state), jax.tree.leaves(loaded)):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ValueError, match="conditions"):
+        load_cvae(path, make_cvae(TOY, 3, 1))
+    path.write_bytes(b"not a pickle")
+    with pytest.raises(ValueError, match="cannot read"):
+        load_cvae(path, cvae)
+
+
+def test_bad_cvae_configs():
+    with pytest.raises(ValueError, match="enabled"):
+        CVAEConfig(variance_exploration=True).validate()
+    with pytest.raises(ValueError, match="noise_scale_range"):
+        CVAEConfig(enabled=True, noise_scale_range=(2.0, 1.0)).validate()
+    with pytest.raises(ValueError, match="kl_target"):
+        CVAEConfig(enabled=True, kl_target=1.0).validate()
+
+
+GUIDED = {
+    "cvae_only": dict(enabled=True),
+    "variance": dict(enabled=True, variance_exploration=True, scale_random_eps=True),
+    "kl_moment": dict(enabled=True, kl_weight=0.1),
+    "kl_monte_carlo": dict(
+        enabled=True, kl_weight=0.1, kl_estimator="monte_carlo", kl_samples=4, iwae_samples=2
+    ),
+    "both_auto_alpha": dict(enabled=True, variance_exploration=True, kl_weight=0.1, kl_target=1.0),
+    "kl_scheduled": dict(enabled=True, kl_weight=0.1, kl_weight_decay_cycles=2),
+    "iwae_dense_weights": dict(
+        enabled=True, objective="iwae", iwae_samples=2, data="all_weighted", time_decay=0.1
+    ),
+}
+
+
+@pytest.mark.parametrize("name", list(GUIDED))
+def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
+    from agents.ddpg_her.config import DDPGConfig
+    from experiments import io
+    from experiments.config import TrainConfig
+    from experiments.loop import train
+
+    cvae = CVAEConfig(hidden_sizes=(16,), exploration_samples=4, **GUIDED[name])
+    agent = DDPGConfig(
+        hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000, cvae=cvae
+    )
+    config = TrainConfig(
+        task="fetch_reach",
+        run_root=tmp_path,
+        epochs=2,
+        cycles_per_epoch=2,
+        num_envs=2,
+        eval_episodes=2,
+        video=False,
+        agent=agent,
+    )
+    summary = train(config, progress=False)
+    record = io.read_metrics(config.run_dir)[-1]
+    assert np.isfinite(record["cvae/loss"])
+    if cvae.kl_weight > 0:
+        assert np.isfinite(record["cvae/policy_kl"]) and record["cvae/kl_weight"] >= 0
+    assert summary["trace_counts"]["train_cycle"] == 1
+    assert (config.run_dir / "checkpoints" / "cvae.pkl").exists()
+    if name != "cvae_only":
+        return
+    # The CVAE is saved alone and a new run can start from it, frozen.
+    frozen = dataclasses.replace(cvae, frozen=True, init_from=str(config.run_dir))
+    follow = dataclasses.replace(
+        config, experiment="follow", agent=dataclasses.replace(agent, cvae=frozen)
+    )
+    train(follow, progress=False)
+    before = load_cvae(config.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4))[0]
+    after = load_cvae(follow.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4))[0]
+    for a, b in zip(jax.tree.leaves(before.params), jax.tree.leaves(after.params)):
+        np.testing.assert_array_equal(a, b)

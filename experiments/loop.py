@@ -365,7 +365,13 @@ def evaluate_policy(
 
 
 def _agent_kwargs(saved: dict) -> dict:
-    kwargs = dict(saved)
-    if "hidden_sizes" in kwargs:
-        kwargs["hidden_sizes"] = tuple(kwargs["hidden_sizes"])
+    """DDPGConfig keyword arguments from a saved config.json's "agent" entry."""
+    from agents.cvae.config import CVAEConfig
+
+    def tuples(entry: dict) -> dict:
+        return {k: tuple(v) if isinstance(v, list) else v for k, v in entry.items()}
+
+    kwargs = tuples(saved)
+    if isinstance(kwargs.get("cvae"), dict):
+        kwargs["cvae"] = CVAEConfig(**tuples(kwargs["cvae"]))
     return kwargs

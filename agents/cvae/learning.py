@@ -21,6 +21,8 @@ from agents.cvae.config import CVAEConfig
 from agents.cvae.networks import make_cvae_networks
 
 CVAE_FORMAT = "cvae-her-cvae/1"
+# Conditions per training batch used for the running mean of the sampled-action variance.
+VARIANCE_SUBSET = 64
 
 
 class CVAEState(NamedTuple):
@@ -97,7 +99,9 @@ def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
         updates, opt_state = optimizer.update(grads, state.opt_state)
         params = optax.apply_updates(state.params, updates)
         # Running mean of the per-dimension variance of sampled actions (noise scale's unit).
-        samples = sample(params, condition, sample_key, config.exploration_samples)
+        # A subset of the batch is plenty for a running mean and keeps the step cheap.
+        subset = condition[:VARIANCE_SUBSET]
+        samples = sample(params, subset, sample_key, config.exploration_samples)
         variance = jnp.mean(jnp.var(samples, axis=0), axis=0)
         variance_mean = 0.99 * state.variance_mean + 0.01 * variance
         if config.frozen:

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from agents.ddpg_her.config import DDPGConfig
-from experiments import evaluate, io, plot
+from experiments import evaluate, io, plot, summarize
 from experiments.config import TrainConfig
 from experiments.loop import train
 
@@ -57,6 +57,8 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert 0.0 <= result["success_rate"] <= 1.0
     out = plot.plot_runs([run.parent], tmp_path / "p.png")
     assert out.stat().st_size > 1000
+    table = summarize.main(summarize.SummarizeConfig(paths=(run.parent,), thresholds=(0.0,)))
+    assert "| 1 |" in table  # one seed
 
 
 def test_resume_reproduces_the_uninterrupted_run(tmp_path):

@@ -1,0 +1,98 @@
+"""Tables of runs: `python -m experiments.summarize --paths runs/fetch_push/w38_b1024 ...`.
+
+For each path (a run or a folder of seed_* runs): seeds, best and final evaluation success, and
+the environment steps and wall-clock minutes at which the evaluation success first reached each
+threshold, as the median and the [min, max] over seeds (a seed that never got there counts as
+missing and is shown as a count).
+"""
+
+import dataclasses
+import pathlib
+
+import numpy as np
+import tyro
+
+from experiments.io import read_metrics
+from experiments.plot import _runs
+
+
+def first_reach(records, threshold: float, key: str = "eval/success_rate"):
+    """(env_steps, minutes) of the first record with `key` >= threshold, or None."""
+    for record in records:
+        if record.get(key, -1) >= threshold:
+            return record["env_steps"], record["wall_clock"] / 60
+    return None
+
+
+def _steps(value: float) -> str:
+    return f"{value / 1e6:.2f}M" if value >= 1e6 else f"{value / 1e3:.0f}k"
+
+
+def _spread(values, fmt):
+    if not values:
+        return "not reached"
+    values = np.asarray(values, float)
+    text = fmt(np.median(values))
+    if len(values) > 1:
+        text += f" [{fmt(values.min())}, {fmt(values.max())}]"
+    return text
+
+
+def summarize(path: pathlib.Path, thresholds=(0.5, 0.9)) -> dict:
+    runs = _runs(path)
+    per_seed = [read_metrics(run) for run in runs]
+    row = {
+        "path": str(path),
+        "seeds": len(runs),
+        "best": [max(r["eval/success_rate"] for r in records) for records in per_seed],
+        "final": [records[-1]["eval/success_rate"] for records in per_seed],
+        "steps": [records[-1]["env_steps"] for records in per_seed],
+    }
+    for threshold in thresholds:
+        hits = [first_reach(records, threshold) for records in per_seed]
+        row[f"steps_to_{threshold}"] = [h[0] for h in hits if h]
+        row[f"minutes_to_{threshold}"] = [h[1] for h in hits if h]
+        row[f"missed_{threshold}"] = sum(h is None for h in hits)
+    return row
+
+
+def markdown(rows, thresholds=(0.5, 0.9)) -> str:
+    header = "| run | seeds | best eval success | final |"
+    rule = "|---|---|---|---|"
+    for threshold in thresholds:
+        header += f" steps to {threshold} | minutes to {threshold} |"
+        rule += "---|---|"
+    lines = [header, rule]
+    for row in rows:
+        line = (
+            f"| {row['path']} | {row['seeds']} | {_spread(row['best'], lambda v: f'{v:.2f}')} | "
+            f"{_spread(row['final'], lambda v: f'{v:.2f}')} |"
+        )
+        for threshold in thresholds:
+            missed = row[f"missed_{threshold}"]
+            suffix = f" ({missed} seed(s) not reached)" if missed else ""
+            steps = _spread(row[f"steps_to_{threshold}"], _steps)
+            minutes = _spread(row[f"minutes_to_{threshold}"], lambda v: f"{v:.1f}")
+            line += f" {steps}{suffix} | {minutes} |"
+        lines.append(line)
+    return "\n".join(lines)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class SummarizeConfig:
+    """Which runs to tabulate."""
+
+    paths: tuple[pathlib.Path, ...]
+    """Run directories or folders of seed_* runs; one row each."""
+    thresholds: tuple[float, ...] = (0.5, 0.9)
+    """Evaluation-success thresholds to time."""
+
+
+def main(config: SummarizeConfig) -> str:
+    table = markdown([summarize(p, config.thresholds) for p in config.paths], config.thresholds)
+    print(table)
+    return table
+
+
+if __name__ == "__main__":
+    main(tyro.cli(SummarizeConfig))

@@ -4,6 +4,7 @@ The jit boundary is here: `Agent` jits the learner's pure functions once, and ev
 cycle is one call of the jitted `train_cycle` (40 x (HER sample + SGD step) + target update).
 """
 
+import json
 import pathlib
 import time
 
@@ -154,7 +155,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     resuming = io.prepare_run_dir(run_dir, overwrite=config.overwrite, resume=config.resume)
     config_dict = to_dict(config)
     if not resuming:
-        (run_dir / "config.json").write_text(_json(config_dict))
+        (run_dir / "config.json").write_text(json.dumps(config_dict, indent=2))
 
     train_env = BatchedGoalEnv(
         config.task,
@@ -341,12 +342,6 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
         outputs["video"] = str(video)
         outputs["video_success"] = successes
     return outputs
-
-
-def _json(value) -> str:
-    import json
-
-    return json.dumps(value, indent=2)
 
 
 def evaluate_policy(

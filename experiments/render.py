@@ -7,20 +7,16 @@ import dataclasses
 import pathlib
 from typing import Literal
 
+import numpy as np
+import tyro
+
+import tasks  # sets MUJOCO_GL=egl unless set, before dm_control loads
 from experiments.rendering import (  # noqa: F401  (re-exported for callers)
     check_rendering,
-    ensure_gl_backend,
     write_png,
     write_video,
 )
-
-ensure_gl_backend()
-
-import numpy as np  # noqa: E402
-import tyro  # noqa: E402
-
-import tasks  # noqa: E402
-from tasks.adapter import GoalEnv  # noqa: E402
+from tasks.adapter import GoalEnv
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

@@ -1,22 +1,14 @@
-"""Off-screen rendering set-up and video writing shared by the entry points."""
+"""Off-screen rendering checks and video writing shared by the entry points.
+
+The GL backend (EGL unless MUJOCO_GL is set) is chosen in `tasks/__init__.py`, before
+dm_control is first imported.
+"""
 
 import os
 import pathlib
 from collections.abc import Sequence
 
 import numpy as np
-
-
-def ensure_gl_backend() -> str:
-    """Selects MuJoCo's GL backend (EGL unless `MUJOCO_GL` is set) before MuJoCo renders.
-
-    Returns:
-        The backend name.
-    """
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    if os.environ["MUJOCO_GL"] == "egl":
-        os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
-    return os.environ["MUJOCO_GL"]
 
 
 def check_rendering(render_frame) -> np.ndarray:

@@ -1,8 +1,9 @@
 """Success-rate curves of runs: `python -m experiments.plot runs/fetch_push/default ...`.
 
 Each argument is a run directory (with metrics.jsonl) or a folder of `seed_*` runs; runs in one
-folder are one curve: the mean over seeds with the min-max spread shaded. Two panels: against
-environment steps and against wall-clock minutes.
+folder are one curve: the mean over seeds (over the epochs all seeds ran) with the min-max
+spread shaded, and each seed as a thin line. Two panels: against environment steps and against
+wall-clock minutes.
 """
 
 import dataclasses
@@ -66,6 +67,15 @@ def plot_runs(
                 axis.fill_between(
                     x, values.min(0), values.max(0), alpha=0.2, color=line.get_color()
                 )
+                # Seeds that ran longer (others stopped early) are drawn on alone, thin.
+                for seed_curve in per_seed:
+                    axis.plot(
+                        seed_curve[x_index],
+                        seed_curve[2],
+                        lw=0.7,
+                        alpha=0.6,
+                        color=line.get_color(),
+                    )
     axes[0].set_xlabel("environment steps")
     axes[1].set_xlabel("wall-clock minutes")
     for axis in axes:

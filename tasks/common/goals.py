@@ -89,3 +89,51 @@ def position_goal_fns(threshold: float, reward_type: str):
     reward_fn = functools.partial(position_reward, threshold=threshold, reward_type=reward_type)
     success_fn = functools.partial(position_success, threshold=threshold)
     return reward_fn, success_fn
+
+
+def quaternion_multiply(q1, q2):
+    """Hamilton product of quaternions (w, x, y, z), `[..., 4]`."""
+    xp = _xp(q1, q2)
+    w1, x1, y1, z1 = (q1[..., i] for i in range(4))
+    w2, x2, y2, z2 = (q2[..., i] for i in range(4))
+    return xp.stack(
+        [
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ],
+        axis=-1,
+    )
+
+
+def rotation_distance(achieved_quat, desired_quat):
+    """Angle (rad) of the rotation between two orientations, in [0, pi], `[...]`.
+
+    2 * arccos(|w|) of q_a * conj(q_d): q and -q are the same orientation (the reference's
+    formula without the absolute value counts them pi apart). Quaternions are normalised first.
+    """
+    xp = _xp(achieved_quat, desired_quat)
+    a = xp.asarray(achieved_quat)
+    d = xp.asarray(desired_quat)
+    a = a / xp.linalg.norm(a, axis=-1, keepdims=True)
+    d = d / xp.linalg.norm(d, axis=-1, keepdims=True)
+    conjugate = d * xp.asarray([1.0, -1.0, -1.0, -1.0], dtype=d.dtype)
+    w = quaternion_multiply(a, conjugate)[..., 0]
+    return 2.0 * xp.arccos(xp.clip(xp.abs(w), 0.0, 1.0))
+
+
+def axis_distance(achieved_quat, desired_quat):
+    """Angle (rad) between the local z axes of two orientations, `[...]`.
+
+    For objects symmetric about their z axis (the pen): rotation about the axis is ignored.
+    """
+    xp = _xp(achieved_quat, desired_quat)
+
+    def z_axis(q):
+        q = q / xp.linalg.norm(q, axis=-1, keepdims=True)
+        w, x, y, z = (q[..., i] for i in range(4))
+        return xp.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
+
+    cosine = xp.sum(z_axis(xp.asarray(achieved_quat)) * z_axis(xp.asarray(desired_quat)), -1)
+    return xp.arccos(xp.clip(cosine, -1.0, 1.0))

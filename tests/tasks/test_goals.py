@@ -35,3 +35,34 @@ def test_bad_goal_settings():
         position_goal_fns(0.0, "sparse")
     with pytest.raises(ValueError):
         position_goal_fns(0.05, "shaped")
+
+
+def _random_quaternions(rng, count):
+    q = rng.normal(size=(count, 4))
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def test_rotation_distance_properties():
+    from tasks.common.goals import axis_distance, quaternion_multiply, rotation_distance
+
+    rng = np.random.default_rng(0)
+    a, b = _random_quaternions(rng, 500), _random_quaternions(rng, 500)
+    d = rotation_distance(a, b)
+    np.testing.assert_allclose(d, rotation_distance(b, a), atol=1e-6)  # symmetric
+    np.testing.assert_allclose(rotation_distance(a, a), 0.0, atol=1e-6)  # zero at equality
+    np.testing.assert_allclose(rotation_distance(a, -a), 0.0, atol=1e-6)  # q == -q
+    np.testing.assert_allclose(d, rotation_distance(-a, b), atol=1e-6)
+    assert np.all((d >= 0) & (d <= np.pi + 1e-6))
+    # A rotation by angle t about any axis is t away.
+    angle = rng.uniform(0, np.pi, 500)
+    axis = rng.normal(size=(500, 3))
+    axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+    turn = np.concatenate([np.cos(angle / 2)[:, None], np.sin(angle / 2)[:, None] * axis], -1)
+    np.testing.assert_allclose(rotation_distance(quaternion_multiply(turn, a), a), angle, atol=1e-5)
+    # The pen's distance ignores spin about its own (local z) axis.
+    spin = np.stack([np.cos(angle / 2), 0 * angle, 0 * angle, np.sin(angle / 2)], -1)
+    np.testing.assert_allclose(axis_distance(quaternion_multiply(a, spin), a), 0.0, atol=1e-3)
+    np.testing.assert_allclose(rotation_distance(quaternion_multiply(a, spin), a), angle, atol=1e-5)
+    np.testing.assert_allclose(
+        np.asarray(jax.jit(rotation_distance)(a, b)), d, atol=1e-4
+    )  # float32 under jit

@@ -137,3 +137,35 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
 def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
     with pytest.raises(ValueError, match=match):
         train(_config(tmp_path, **overrides), progress=False)
+
+
+def test_cvae_study_runs_its_grid(tmp_path):
+    from experiments import cvae_study
+
+    study = cvae_study.CVAEStudyConfig(
+        task="fetch_reach",
+        seeds=(0,),
+        variants=("vanilla", "both"),
+        epochs=1,
+        num_envs=2,
+        batch_size=32,
+        eval_episodes=2,
+        run_root=tmp_path,
+    )
+    config = cvae_study.variant_config(study, "both", 0)
+    assert config.agent.cvae.variance_exploration and config.agent.cvae.kl_weight > 0
+    tiny = dataclasses.replace(config.agent, hidden_sizes=(16,), n_batches=2, buffer_size=2000)
+    original = cvae_study.variant_config
+
+    def tiny_config(study, variant, seed):
+        result = original(study, variant, seed)
+        agent = dataclasses.replace(tiny, cvae=result.agent.cvae)
+        return dataclasses.replace(result, agent=agent, cycles_per_epoch=1)
+
+    cvae_study.variant_config = tiny_config
+    try:
+        table = cvae_study.main(study)
+    finally:
+        cvae_study.variant_config = original
+    assert "cvae_vanilla" in table and "cvae_both" in table
+    assert (tmp_path / "fetch_reach" / "cvae_study.png").exists()

@@ -1,0 +1,122 @@
+"""Does the CVAE help? Vanilla HER against the CVAE guidance variants, over seeds.
+
+    python -m experiments.cvae_study --task fetch_push --seeds 0 1 2
+
+Runs each variant for each seed in turn (`experiments.loop.train`, experiment name
+`cvae_<variant>`), then writes a table (`runs/<task>/cvae_study.md`: env steps and minutes to
+0.5 and 0.9 eval success, median and range over seeds) and the curves
+(`runs/<task>/cvae_study.png`). Runs that exist are resumed or kept, so an interrupted study
+continues where it stopped.
+"""
+
+import dataclasses
+import pathlib
+from typing import Literal
+
+import tyro
+
+from agents.cvae.config import CVAEConfig
+from agents.ddpg_her.config import DDPGConfig
+from experiments import plot, summarize
+from experiments.config import TrainConfig
+from experiments.io import read_metrics
+from experiments.loop import train
+
+Variant = Literal["vanilla", "variance", "kl", "both"]
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class CVAEStudyConfig:
+    """The study's grid and the shared training settings."""
+
+    task: str = "fetch_push"
+    """Task to train."""
+    seeds: tuple[int, ...] = (0, 1, 2)
+    """Seeds of every variant."""
+    variants: tuple[Variant, ...] = ("vanilla", "variance", "kl", "both")
+    """vanilla HER, + variance-scaled exploration, + KL in the actor loss, + both."""
+    epochs: int = 21
+    """Epochs per run (21 x 50 cycles x 38 episodes = 2M steps on the Fetch tasks)."""
+    num_envs: int = 38
+    """Episodes per cycle."""
+    batch_size: int = 1024
+    """SGD batch size."""
+    eval_episodes: int = 50
+    """Evaluation episodes per epoch."""
+    stop_at_success: float | None = 0.97
+    """Stop a run at this evaluation success."""
+    kl_weight: float = 0.05
+    """alpha of the KL variants."""
+    kl_estimator: Literal["moment", "monte_carlo"] = "moment"
+    """KL estimator of the KL variants."""
+    cvae_from: str | None = None
+    """Start every guided variant from this run's CVAE (transfer from other goal settings)."""
+    freeze_cvae: bool = False
+    """Keep a carried-over CVAE fixed."""
+    run_root: pathlib.Path = pathlib.Path("runs")
+    """Root of the runs."""
+
+
+def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConfig:
+    """The TrainConfig of one cell of the grid."""
+    cvae = CVAEConfig(
+        enabled=variant != "vanilla",
+        variance_exploration=variant in ("variance", "both"),
+        kl_weight=study.kl_weight if variant in ("kl", "both") else 0.0,
+        kl_estimator=study.kl_estimator,
+        init_from=study.cvae_from if variant != "vanilla" else None,
+        frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
+    )
+    suffix = "_transfer" if study.cvae_from and variant != "vanilla" else ""
+    return TrainConfig(
+        task=study.task,
+        seed=seed,
+        experiment=f"cvae_{variant}{suffix}",
+        run_root=study.run_root,
+        epochs=study.epochs,
+        num_envs=study.num_envs,
+        eval_episodes=study.eval_episodes,
+        stop_at_success=study.stop_at_success,
+        video=False,
+        agent=DDPGConfig(batch_size=study.batch_size, cvae=cvae),
+    )
+
+
+def _finished(config: TrainConfig) -> bool:
+    try:
+        records = read_metrics(config.run_dir)
+    except FileNotFoundError:
+        return False
+    if not records:
+        return False
+    last = records[-1]
+    stopped = config.stop_at_success is not None and (
+        last["eval/success_rate"] >= config.stop_at_success
+    )
+    return stopped or last["epoch"] + 1 >= config.epochs
+
+
+def main(study: CVAEStudyConfig) -> str:
+    experiments = []
+    for variant in study.variants:
+        for seed in study.seeds:
+            config = variant_config(study, variant, seed)
+            if not _finished(config):
+                resume = (config.run_dir / "checkpoints" / "latest.pkl").exists()
+                train(dataclasses.replace(config, resume=resume))
+        experiments.append(config.run_dir.parent)
+    out = study.run_root / study.task
+    table = summarize.markdown([summarize.summarize(path) for path in experiments])
+    (out / "cvae_study.md").write_text(table + "\n")
+    plot.plot_runs(
+        experiments,
+        out / "cvae_study.png",
+        [p.name for p in experiments],
+        title=f"{study.task}: HER with and without CVAE guidance",
+    )
+    print(table)
+    return table
+
+
+if __name__ == "__main__":
+    main(tyro.cli(CVAEStudyConfig))

@@ -152,3 +152,65 @@ def test_exploration_noise_and_random_actions():
 def test_bad_agent_configs(bad, match):
     with pytest.raises(ValueError, match=match):
         DDPGConfig(**bad).validate()
+
+
+def _episodes(rng, count=4):
+    return Episodes(
+        jnp.asarray(rng.normal(size=(count, 51, 6)), jnp.float32),
+        jnp.asarray(rng.uniform(size=(count, 51, 3)), jnp.float32),
+        jnp.asarray(rng.uniform(size=(count, 50, 3)), jnp.float32),
+        jnp.asarray(rng.uniform(-1, 1, (count, 50, 4)), jnp.float32),
+    )
+
+
+def _close_trees(a, b):
+    for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+        np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-6)
+
+
+def test_cycle_normalizer_policy_and_exploration_jitted_and_not():
+    learner = make_learner(TINY, SPEC)
+    rng = np.random.default_rng(1)
+    episodes = _episodes(rng)
+    state = learner.init(jax.random.PRNGKey(0))
+    replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
+    _close_trees(
+        learner.update_normalizer(state, episodes),
+        jax.jit(learner.update_normalizer)(state, episodes),
+    )
+    state = learner.update_normalizer(state, episodes)
+    _close_trees(learner.train_cycle(state, replay), jax.jit(learner.train_cycle)(state, replay))
+    from agents.ddpg_her.learning import policy_params
+
+    observation, goal = episodes.observation[:, 0], episodes.desired_goal[:, 0]
+    params = policy_params(state)
+    _close_trees(
+        learner.policy(params, observation, goal),
+        jax.jit(learner.policy)(params, observation, goal),
+    )
+    key = jax.random.PRNGKey(3)
+    action = learner.policy(params, observation, goal)
+    _close_trees(
+        acting.explore(key, action, 0.2, 0.3, 1.0),
+        jax.jit(acting.explore, static_argnums=(4,))(key, action, 0.2, 0.3, 1.0),
+    )
+    dq_da = jnp.ones_like(action)
+    _close_trees(
+        losses.policy_loss(action, dq_da, 1.0, 1.0),
+        jax.jit(losses.policy_loss, static_argnums=(2, 3))(action, dq_da, 1.0, 1.0),
+    )
+
+
+def test_checkpoint_round_trip_is_exact(tmp_path):
+    from experiments import io
+
+    learner = make_learner(TINY, SPEC)
+    state = learner.init(jax.random.PRNGKey(0))
+    state, _ = learner.sgd_step(state, _transitions(np.random.default_rng(0)))
+    path = io.save_checkpoint(tmp_path / "c.pkl", {"state": state, "epoch": 3, "name": "x"})
+    payload = io.load_checkpoint(path)
+    assert payload["epoch"] == 3 and payload["name"] == "x"
+    restored = io.restore_like(state, payload["state"], "state")
+    for a, b in zip(jax.tree.leaves(state), jax.tree.leaves(restored)):
+        np.testing.assert_array_equal(a, b)
+        assert np.asarray(a).dtype == np.asarray(b).dtype

@@ -58,3 +58,41 @@ class Fetch(composer.Entity):
     @property
     def grip_linvel_sensor(self):
         return self._grip_linvel
+
+
+HAND_JOINTS = (
+    "WRJ1", "WRJ0",
+    "FFJ3", "FFJ2", "FFJ1", "FFJ0",
+    "MFJ3", "MFJ2", "MFJ1", "MFJ0",
+    "RFJ3", "RFJ2", "RFJ1", "RFJ0",
+    "LFJ4", "LFJ3", "LFJ2", "LFJ1", "LFJ0",
+    "THJ4", "THJ3", "THJ2", "THJ1", "THJ0",
+)  # fmt: skip
+FINGERTIPS = ("fftip", "mftip", "rftip", "lftip", "thtip")
+
+
+class ShadowHand(composer.Entity):
+    """The 24-joint Shadow Dexterous Hand with 20 position actuators (robot-facts B3-B6)."""
+
+    def _build(self, name: str = "shadow_hand"):
+        self._mjcf_root = mjcf.from_path(str(asset_path("hand", "hand.xml")))
+        self._mjcf_root.model = name
+        self._joints = tuple(self._mjcf_root.find("joint", j) for j in HAND_JOINTS)
+        self._actuators = tuple(self._mjcf_root.find_all("actuator"))
+        self._fingertips = tuple(self._mjcf_root.find("site", s) for s in FINGERTIPS)
+
+    @property
+    def mjcf_model(self):
+        return self._mjcf_root
+
+    @property
+    def joints(self):
+        return self._joints
+
+    @property
+    def actuators(self):
+        return self._actuators
+
+    @property
+    def fingertips(self):
+        return self._fingertips

@@ -13,7 +13,7 @@ if os.environ["MUJOCO_GL"] == "egl":
 
 from dm_control import composer  # noqa: E402
 
-from tasks import fetch  # noqa: E402, F401  (registers the Fetch tasks)
+from tasks import fetch, hand  # noqa: E402, F401  (register the tasks)
 from tasks.common import registry  # noqa: E402
 
 ALL = registry.names()

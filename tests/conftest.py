@@ -13,8 +13,8 @@ from tasks.adapter import GoalEnv  # noqa: E402
 
 @pytest.fixture(scope="module")
 def goal_envs():
-    """One GoalEnv per registered task, seeded, shared within a test module."""
-    return {name: GoalEnv(tasks.load(name, seed=0)) for name in tasks.ALL}
+    """One GoalEnv per Fetch task, seeded, shared within a test module."""
+    return {name: GoalEnv(tasks.load(name, seed=0)) for name in tasks.names_by_tag("fetch")}
 
 
 def run_episode(env, policy):

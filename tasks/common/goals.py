@@ -137,3 +137,86 @@ def axis_distance(achieved_quat, desired_quat):
 
     cosine = xp.sum(z_axis(xp.asarray(achieved_quat)) * z_axis(xp.asarray(desired_quat)), -1)
     return xp.arccos(xp.clip(cosine, -1.0, 1.0))
+
+
+def pose_distances(achieved_goal, desired_goal, *, rotation: str = "full"):
+    """Position and rotation distances of 7-D pose goals (position 3 + quaternion w, x, y, z).
+
+    Args:
+        rotation: "full" (any rotation counts), "axis" (rotation about the object's own z axis
+            is ignored, for the pen) or "ignore".
+
+    Returns:
+        `(position_distance [...], rotation_distance [...])`.
+    """
+    xp = _xp(achieved_goal, desired_goal)
+    achieved_goal, desired_goal = xp.asarray(achieved_goal), xp.asarray(desired_goal)
+    position = goal_distance(achieved_goal[..., :3], desired_goal[..., :3])
+    if rotation == "ignore":
+        return position, xp.zeros_like(position)
+    distance_fn = axis_distance if rotation == "axis" else rotation_distance
+    return position, distance_fn(achieved_goal[..., 3:], desired_goal[..., 3:])
+
+
+def pose_success(
+    achieved_goal,
+    desired_goal,
+    *,
+    position_threshold: float,
+    rotation_threshold: float,
+    ignore_position: bool,
+    rotation: str,
+):
+    """1.0 where both distances are under their thresholds (an ignored part counts as 0)."""
+    xp = _xp(achieved_goal, desired_goal)
+    position, angle = pose_distances(achieved_goal, desired_goal, rotation=rotation)
+    position_ok = (
+        xp.ones_like(position, dtype=bool) if ignore_position else position < position_threshold
+    )
+    return (position_ok & (angle < rotation_threshold)).astype(xp.float32)
+
+
+def pose_reward(
+    achieved_goal,
+    desired_goal,
+    *,
+    position_threshold: float,
+    rotation_threshold: float,
+    ignore_position: bool,
+    rotation: str,
+    reward_type: str,
+):
+    """Sparse success - 1, or dense -(10 d_pos + d_rot) (robot-facts B8)."""
+    xp = _xp(achieved_goal, desired_goal)
+    if reward_type == "sparse":
+        return (
+            pose_success(
+                achieved_goal,
+                desired_goal,
+                position_threshold=position_threshold,
+                rotation_threshold=rotation_threshold,
+                ignore_position=ignore_position,
+                rotation=rotation,
+            )
+            - 1.0
+        )
+    if reward_type == "dense":
+        position, angle = pose_distances(achieved_goal, desired_goal, rotation=rotation)
+        if ignore_position:
+            position = xp.zeros_like(position)
+        return -(10.0 * position + angle).astype(xp.float32)
+    raise ValueError(f"unknown reward_type {reward_type!r}; expected one of {REWARD_TYPES}")
+
+
+def pose_goal_fns(position_threshold, rotation_threshold, ignore_position, rotation, reward_type):
+    """Returns `(reward_fn, success_fn)` for 7-D pose goals."""
+    if reward_type not in REWARD_TYPES:
+        raise ValueError(f"unknown reward_type {reward_type!r}; expected one of {REWARD_TYPES}")
+    common = dict(
+        position_threshold=position_threshold,
+        rotation_threshold=rotation_threshold,
+        ignore_position=ignore_position,
+        rotation=rotation,
+    )
+    reward_fn = functools.partial(pose_reward, reward_type=reward_type, **common)
+    return reward_fn, functools.partial(pose_success, **common)

@@ -176,3 +176,80 @@ def fetch_observe(data, layout: FetchLayout):
         axis=-1,
     )
     return observation, object_pos.copy(), desired_goal
+
+
+@dataclasses.dataclass(frozen=True, eq=False)
+class HandLayout:
+    """Indices of the Shadow Hand per-step logic, for one compiled model.
+
+    Attributes:
+        hand_qpos, hand_dof: [24] addresses of the hand joints (reference order).
+        actuators: [20] actuator ids; ctrl_low, ctrl_high: their control ranges.
+        actuator_qpos: [20] qpos address of each servo's joint; actuator_partner_qpos: the
+            coupled distal joint of a J1 servo (-1 otherwise), for relative control.
+        relative: servo targets relative to the current joint positions.
+        object_body, object_qpos, object_dof: the object's body and free-joint addresses.
+        target_mocap: mocap index of the goal marker; marker_offset: where the marker is shown
+            relative to the goal position (when the position is ignored).
+        fingertip_sites: [5] site ids of the finger tips (FF, MF, RF, LF, TH).
+    """
+
+    hand_qpos: np.ndarray
+    hand_dof: np.ndarray
+    actuators: np.ndarray
+    ctrl_low: np.ndarray
+    ctrl_high: np.ndarray
+    actuator_qpos: np.ndarray
+    actuator_partner_qpos: np.ndarray
+    relative: bool
+    object_body: int
+    object_qpos: int
+    object_dof: int
+    target_mocap: int
+    marker_offset: np.ndarray
+    fingertip_sites: np.ndarray
+
+
+def hand_apply_action(data, layout: HandLayout, action: np.ndarray) -> None:
+    """Maps a validated action [..., 20] in [-1, 1] onto the servo targets (robot-facts B6).
+
+    Absolute: ctrl = centre + action * half_range; relative: the centre is the joint's current
+    position (a J1 servo's is qpos(J1) + qpos(J0)). Then clipped to the control range.
+    """
+    half_range = 0.5 * (layout.ctrl_high - layout.ctrl_low)
+    if layout.relative:
+        centre = data.qpos[..., layout.actuator_qpos]
+        coupled = layout.actuator_partner_qpos >= 0
+        partner = data.qpos[..., np.where(coupled, layout.actuator_partner_qpos, 0)]
+        centre = centre + np.where(coupled, partner, 0.0)
+    else:
+        centre = 0.5 * (layout.ctrl_high + layout.ctrl_low)
+    ctrl = np.clip(centre + action * half_range, layout.ctrl_low, layout.ctrl_high)
+    data.ctrl[..., layout.actuators] = ctrl
+
+
+def hand_manipulate_observe(data, layout: HandLayout):
+    """Observation (61), achieved goal and desired goal (7 each: position + quaternion).
+
+    Order (robot-facts B9): hand qpos 24, hand qvel 24, object linear velocity 3 (world),
+    object angular velocity 3 (body frame, MuJoCo's free-joint convention), object pose 7.
+    """
+    adr, dof = layout.object_qpos, layout.object_dof
+    pose = data.qpos[..., adr : adr + 7]
+    observation = np.concatenate(
+        [
+            data.qpos[..., layout.hand_qpos],
+            data.qvel[..., layout.hand_dof],
+            data.qvel[..., dof : dof + 6],
+            pose,
+        ],
+        axis=-1,
+    )
+    desired = np.concatenate(
+        [
+            data.mocap_pos[..., layout.target_mocap, :] - layout.marker_offset,
+            data.mocap_quat[..., layout.target_mocap, :],
+        ],
+        axis=-1,
+    )
+    return observation, pose.copy(), desired

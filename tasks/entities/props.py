@@ -99,3 +99,93 @@ class TargetMarker(composer.Entity):
     @property
     def mjcf_model(self):
         return self._mjcf_root
+
+
+class FacedBlock(composer.Entity):
+    """A cube with a differently coloured sticker on each face, so its orientation shows.
+
+    Defaults are the reference hand block: 5 cm, density 567 (0.0709 kg), condim 4 (B7).
+    """
+
+    FACE_COLOURS = (
+        (0.9, 0.15, 0.15, 1),
+        (0.15, 0.7, 0.2, 1),
+        (0.15, 0.3, 0.9, 1),
+        (0.95, 0.85, 0.1, 1),
+        (0.9, 0.45, 0.1, 1),
+        (0.6, 0.2, 0.8, 1),
+    )
+
+    def _build(
+        self,
+        half_size: float = 0.025,
+        density: float = 567.0,
+        name: str = "block",
+        visual_only: bool = False,
+    ):
+        self._mjcf_root = mjcf.RootElement(model=name)
+        collide = {} if not visual_only else dict(contype=0, conaffinity=0, group=2)
+        alpha = 0.5 if visual_only else 1.0
+        body = self._mjcf_root.worldbody
+        body.add(
+            "geom",
+            name="geom",
+            type="box",
+            size=[half_size] * 3,
+            density=density,
+            condim=4,
+            rgba=[0.92, 0.92, 0.92, alpha],
+            **collide,
+        )
+        thickness, inset = 0.001, 0.7 * half_size
+        for index, colour in enumerate(self.FACE_COLOURS):
+            axis, sign = index // 2, 1 if index % 2 == 0 else -1
+            pos, size = [0.0, 0.0, 0.0], [inset, inset, inset]
+            pos[axis], size[axis] = sign * (half_size + thickness * 0.5), thickness * 0.5
+            body.add(
+                "geom",
+                type="box",
+                pos=pos,
+                size=size,
+                rgba=list(colour[:3]) + [alpha],
+                contype=0,
+                conaffinity=0,
+                group=2,
+                mass=1e-6,
+            )
+
+    @property
+    def mjcf_model(self):
+        return self._mjcf_root
+
+
+def hand_object(kind: str, visual_only: bool = False) -> composer.Entity:
+    """The reference hand objects (robot-facts B7): "block", "egg" or "pen".
+
+    With `visual_only`, a translucent non-colliding copy (the goal marker).
+
+    Raises:
+        ValueError: an unknown kind.
+    """
+    collide = dict(contype=0, conaffinity=0, group=2) if visual_only else {}
+    alpha = 0.45 if visual_only else 1.0
+    if kind == "block":
+        return FacedBlock(visual_only=visual_only)
+    if kind == "egg":
+        prop = PrimitiveProp(
+            "ellipsoid",
+            [0.03, 0.03, 0.04],
+            0.1508,
+            condim=4,
+            name="egg",
+            rgba=(0.95, 0.9, 0.75, alpha),
+        )
+    elif kind == "pen":
+        prop = PrimitiveProp(
+            "capsule", [0.008, 0.1], 0.04236, condim=4, name="pen", rgba=(0.2, 0.3, 0.8, alpha)
+        )
+    else:
+        raise ValueError(f"unknown hand object {kind!r}; expected block, egg or pen")
+    for key, value in collide.items():
+        setattr(prop.geom, key, value)
+    return prop

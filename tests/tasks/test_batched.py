@@ -10,6 +10,8 @@ from agents.scripted import scripted_policy
 from tasks.adapter import GoalEnv
 from tasks.batched import STATE_SPEC, BatchedGoalEnv, PhysicsDivergenceError
 
+FETCH_TASKS = tasks.names_by_tag("fetch")
+
 
 def _state(env: GoalEnv) -> np.ndarray:
     model, data = env.physics.model.ptr, env.physics.data.ptr
@@ -18,7 +20,7 @@ def _state(env: GoalEnv) -> np.ndarray:
     return state
 
 
-@pytest.mark.parametrize("name", tasks.ALL)
+@pytest.mark.parametrize("name", FETCH_TASKS)
 def test_trajectories_are_bit_identical_to_the_composer_path(name):
     num_envs = 3
     composer_envs = [GoalEnv(tasks.load(name, seed=10 + i)) for i in range(num_envs)]

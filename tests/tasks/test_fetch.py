@@ -12,10 +12,11 @@ from tasks.common.assets import asset_path
 from tasks.entities.props import PrimitiveProp
 from tests.conftest import run_episode, zeros
 
+FETCH_TASKS = tasks.names_by_tag("fetch")
 OBJECT_TASKS = tasks.names_by_tag("object")
 
 
-@pytest.mark.parametrize("name", tasks.ALL)
+@pytest.mark.parametrize("name", FETCH_TASKS)
 def test_episode_has_exactly_50_steps_and_matching_specs(goal_envs, name):
     env = goal_envs[name]
     spec = env.goal_spec
@@ -35,7 +36,7 @@ def test_episode_has_exactly_50_steps_and_matching_specs(goal_envs, name):
     assert spec.action_dim == 4
 
 
-@pytest.mark.parametrize("name", tasks.ALL)
+@pytest.mark.parametrize("name", FETCH_TASKS)
 def test_sparse_rewards_match_reward_fn_numpy_and_jit(goal_envs, name):
     env = goal_envs[name]
     policy = scripted_policy(name)
@@ -103,7 +104,7 @@ def test_object_rests_on_table_under_zero_actions(goal_envs, name):
     assert positions[0, 2] == pytest.approx(goal_envs[name].task.object_rest_height, abs=1e-6)
 
 
-@pytest.mark.parametrize("name", tasks.ALL)
+@pytest.mark.parametrize("name", FETCH_TASKS)
 def test_object_and_goal_samples_stay_in_range(name):
     env = GoalEnv(tasks.load(name, seed=7))
     task = env.task
@@ -137,7 +138,7 @@ def test_object_and_goal_samples_stay_in_range(name):
         assert not any(lifted)
 
 
-@pytest.mark.parametrize("name", tasks.ALL)
+@pytest.mark.parametrize("name", FETCH_TASKS)
 def test_seeding(name):
     first = [GoalEnv(tasks.load(name, seed=s)).reset().observation for s in (3, 3, 4)]
     for a, b in zip(first[0], first[1]):

@@ -1,0 +1,300 @@
+"""The Shadow Hand tasks: in-hand manipulation of a block, an egg and a pen.
+
+One `HandManipulateTask` configured by the object and the target modes (robot-facts B8). It
+keeps the goal in the simulation state on mocap markers and route the
+per-step logic through `tasks.common.kernels` like the Fetch tasks, so `GoalEnv`,
+`BatchedGoalEnv` and training work unchanged. (`hand_reach` is not built yet.)
+"""
+
+import itertools
+
+import mujoco
+import numpy as np
+from dm_control import composer
+
+from tasks.base import GoalTask
+from tasks.common import kernels, registry
+from tasks.common.assets import asset_path
+from tasks.common.goals import GoalSpec, pose_goal_fns
+from tasks.entities.props import TargetMarker, hand_object
+from tasks.entities.robots import ShadowHand
+
+MOUNT_POS = (1.0, 1.25, 0.15)
+MOUNT_EULER = (1.5708, 0.0, 3.14159)
+OBJECT_START = np.array([1.0, 0.87, 0.2])
+OBJECT_START_NOISE = 0.005
+# Targets are offsets from the object's current position (robot-facts B8).
+TARGET_RANGE = np.array([[-0.04, 0.04], [-0.06, 0.02], [0.0, 0.06]])
+ROTATION_THRESHOLD = 0.1
+SETTLE_STEPS = 10  # control steps with a = 0 before an episode (robot-facts B8)
+MARKER_OFFSET = np.array([0.15, 0.0, 0.0])  # where the target shows when position is ignored
+PEN_START_QUAT = np.array([0.7702, -0.4207, 0.4207, -0.2298])
+ACTION_DIM = 20
+
+
+def _axis_angle_quat(axis, angle):
+    axis = np.asarray(axis, float) / np.linalg.norm(axis)
+    return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
+
+
+def _quat_multiply(q1, q2):
+    result = np.empty(4)
+    mujoco.mju_mulQuat(result, np.asarray(q1, float), np.asarray(q2, float))
+    return result
+
+
+def _parallel_quats() -> np.ndarray:
+    """The 24 rotations that map the cube onto itself (axis-aligned orientations)."""
+    quats = []
+    for perm in itertools.permutations(range(3)):
+        for signs in itertools.product((1, -1), repeat=3):
+            matrix = np.zeros((3, 3))
+            for row, (col, sign) in enumerate(zip(perm, signs)):
+                matrix[row, col] = sign
+            if np.linalg.det(matrix) > 0:
+                quat = np.empty(4)
+                mujoco.mju_mat2Quat(quat, matrix.ravel())
+                quats.append(quat)
+    return np.array(quats)
+
+
+PARALLEL_QUATS = _parallel_quats()
+
+
+def sample_rotation(mode: str, random_state) -> np.ndarray:
+    """A unit quaternion for a rotation mode: "z", "parallel" or "xyz" (robot-facts B8)."""
+    z_turn = _axis_angle_quat([0, 0, 1], random_state.uniform(-np.pi, np.pi))
+    if mode == "z":
+        return z_turn
+    if mode == "parallel":
+        return _quat_multiply(z_turn, PARALLEL_QUATS[random_state.randint(len(PARALLEL_QUATS))])
+    if mode == "xyz":
+        axis = random_state.uniform(-1.0, 1.0, size=3)
+        return _axis_angle_quat(axis, random_state.uniform(-np.pi, np.pi))
+    raise ValueError(f"unknown rotation mode {mode!r}; expected z, parallel or xyz")
+
+
+class _HandTaskBase(GoalTask):
+    """Shared hand set-up (arena, mounted hand, action mapping), for manipulation and reach."""
+
+    def __init__(
+        self, *, episode_length, relative_control, control_timestep=0.04, physics_timestep=0.002
+    ):
+        self._arena = composer.Arena(xml_path=str(asset_path("hand", "scene.xml")))
+        self._hand = ShadowHand()
+        frame = self._arena.attach(self._hand)
+        frame.pos, frame.euler = list(MOUNT_POS), list(MOUNT_EULER)
+        self._relative_control = bool(relative_control)
+        self._init_goal_task(
+            episode_length=episode_length,
+            control_timestep=control_timestep,
+            physics_timestep=physics_timestep,
+        )
+
+    @property
+    def root_entity(self):
+        return self._arena
+
+    @property
+    def hand(self) -> ShadowHand:
+        return self._hand
+
+    @property
+    def goal_spec(self) -> GoalSpec:
+        return self._goal_spec
+
+    def _hand_layout(self, physics) -> dict:
+        model = physics.model
+        joints = [physics.bind(j) for j in self._hand.joints]
+        actuators = [physics.bind(a) for a in self._hand.actuators]
+        actuator_ids = [int(a.element_id) for a in actuators]
+        ctrl_range = model.actuator_ctrlrange[actuator_ids]
+        # The joint each servo drives; a J1 servo's "current position" in relative control is
+        # qpos(J1) + qpos(J0), as in the reference.
+        joint_of = [int(model.actuator_trnid[i, 0]) for i in actuator_ids]
+        partner = []
+        for joint_id in joint_of:
+            name = model.id2name(joint_id, "joint")
+            coupled = name.endswith("J1") and not name.split("/")[-1].startswith("TH")
+            partner.append(model.name2id(name[:-1] + "0", "joint") if coupled else -1)
+        return dict(
+            hand_qpos=np.array([int(j.qposadr) for j in joints]),
+            hand_dof=np.array([int(j.dofadr) for j in joints]),
+            actuators=np.array(actuator_ids),
+            ctrl_low=ctrl_range[:, 0].copy(),
+            ctrl_high=ctrl_range[:, 1].copy(),
+            actuator_qpos=np.array([int(model.jnt_qposadr[j]) for j in joint_of]),
+            actuator_partner_qpos=np.array(
+                [int(model.jnt_qposadr[p]) if p >= 0 else -1 for p in partner]
+            ),
+            relative=self._relative_control,
+        )
+
+    def _settle(self, physics):
+        """Runs the reference's settle steps at mid-range controls, then zeroes the clock."""
+        model, data = physics.model.ptr, physics.data.ptr
+        data.ctrl[:] = 0.0
+        self.apply_action(physics.data, np.zeros(ACTION_DIM))
+        mujoco.mj_step(model, data, SETTLE_STEPS * self.physics_steps_per_control_step)
+        data.time = 0.0
+        mujoco.mj_forward(model, data)
+
+    def apply_action(self, data, action):
+        kernels.hand_apply_action(data, self.layout, action)
+
+
+class HandManipulateTask(_HandTaskBase):
+    """In-hand manipulation of an object to a target position and/or orientation.
+
+    Args:
+        object_kind: "block", "egg" or "pen".
+        target_position: "random" (offsets of robot-facts B8) or "ignore".
+        target_rotation: "z", "parallel" or "xyz".
+        distance_threshold: position success radius (block and egg 0.01, pen 0.05).
+        reward_type: "sparse" (success - 1) or "dense" (-(10 d_pos + d_rot)).
+        ignore_z_rotation: compare only the object's axis (the pen).
+        randomize_initial_rotation: start in a random orientation of the target mode.
+        relative_control: servo targets relative to the current joint positions.
+        prop: any free `composer.Entity` as the object (its marker is then a plain sphere).
+    """
+
+    def __init__(
+        self,
+        *,
+        object_kind: str,
+        target_position: str,
+        target_rotation: str,
+        distance_threshold: float = 0.01,
+        reward_type: str = "sparse",
+        ignore_z_rotation: bool = False,
+        randomize_initial_rotation: bool = True,
+        relative_control: bool = False,
+        prop: composer.Entity | None = None,
+        episode_length: int = 100,
+    ):
+        if target_position not in ("random", "ignore"):
+            raise ValueError(f"target_position must be random or ignore, got {target_position!r}")
+        if target_rotation not in ("z", "parallel", "xyz"):
+            raise ValueError(f"target_rotation must be z, parallel or xyz, got {target_rotation!r}")
+        if prop is not None and not isinstance(prop, composer.Entity):
+            raise ValueError(f"prop must be a composer.Entity, got {type(prop).__name__}")
+        super().__init__(episode_length=episode_length, relative_control=relative_control)
+        self._object_kind = object_kind
+        self._target_position = target_position
+        self._target_rotation = target_rotation
+        self._randomize_initial_rotation = randomize_initial_rotation
+        self._prop = prop if prop is not None else hand_object(object_kind)
+        marker = hand_object(object_kind, visual_only=True) if prop is None else TargetMarker()
+        self._prop_frame = self._arena.attach(self._prop)
+        self._prop_joint = self._prop_frame.add(
+            "joint", type="free", name="object_joint", damping=0.01
+        )
+        self._marker_frame = self._arena.attach(marker)
+        self._marker_frame.mocap = True
+        rotation = "axis" if ignore_z_rotation else "full"
+        reward_fn, success_fn = pose_goal_fns(
+            distance_threshold,
+            ROTATION_THRESHOLD,
+            target_position == "ignore",
+            rotation,
+            reward_type,
+        )
+        self._goal_spec = GoalSpec(61, 7, ACTION_DIM, self.episode_length, reward_fn, success_fn)
+        self._layout = None
+
+    @property
+    def layout(self) -> kernels.HandLayout:
+        if self._layout is None:
+            raise RuntimeError("the task's layout exists once its physics is compiled")
+        return self._layout
+
+    @property
+    def prop(self):
+        return self._prop
+
+    def after_compile(self, physics, random_state):
+        model = physics.model
+        body = int(model.name2id(self._prop_frame.full_identifier, "body"))
+        marker_body = int(model.name2id(self._marker_frame.full_identifier, "body"))
+        self._layout = kernels.HandLayout(
+            **self._hand_layout(physics),
+            object_body=body,
+            object_qpos=int(physics.bind(self._prop_joint).qposadr),
+            object_dof=int(physics.bind(self._prop_joint).dofadr),
+            target_mocap=int(model.body_mocapid[marker_body]),
+            marker_offset=MARKER_OFFSET if self._target_position == "ignore" else np.zeros(3),
+            fingertip_sites=np.array(
+                [int(physics.bind(s).element_id) for s in self._hand.fingertips]
+            ),
+        )
+
+    def initialize_episode(self, physics, random_state):
+        super().initialize_episode(physics, random_state)
+        layout = self._layout
+        data = physics.data
+        for _ in range(20):  # the reference retries until the object stays on the palm
+            data.qpos[:] = 0.0
+            data.qvel[:] = 0.0
+            adr = layout.object_qpos
+            data.qpos[adr : adr + 3] = OBJECT_START + random_state.normal(0, OBJECT_START_NOISE, 3)
+            if self._object_kind == "pen" and self._prop_is_reference:
+                quat = PEN_START_QUAT
+            elif self._randomize_initial_rotation:
+                quat = sample_rotation(self._target_rotation, random_state)
+            else:
+                quat = np.array([1.0, 0.0, 0.0, 0.0])
+            data.qpos[adr + 3 : adr + 7] = quat / np.linalg.norm(quat)
+            mujoco.mj_forward(physics.model.ptr, data.ptr)
+            self._settle(physics)
+            if data.qpos[adr + 2] > 0.04:
+                break
+        else:
+            raise composer.EpisodeInitializationError("the object kept falling off the palm")
+        data.mocap_pos[layout.target_mocap], data.mocap_quat[layout.target_mocap] = (
+            self.sample_goal(physics, random_state)
+        )
+
+    @property
+    def _prop_is_reference(self):
+        return not isinstance(self._prop, TargetMarker) and self._prop.mjcf_model.model == "pen"
+
+    def sample_goal(self, physics, random_state):
+        """Marker position (goal position + display offset) and goal quaternion."""
+        adr = self._layout.object_qpos
+        position = physics.data.qpos[adr : adr + 3].copy()
+        if self._target_position == "random":
+            position = position + random_state.uniform(TARGET_RANGE[:, 0], TARGET_RANGE[:, 1])
+        quat = sample_rotation(self._target_rotation, random_state)
+        return position + self._layout.marker_offset, quat
+
+    def observe(self, data):
+        return kernels.hand_manipulate_observe(data, self.layout)
+
+
+def _manipulate(object_kind, target_position, target_rotation, **overrides):
+    defaults = dict(
+        object_kind=object_kind, target_position=target_position, target_rotation=target_rotation
+    )
+    if object_kind == "pen":
+        defaults.update(
+            distance_threshold=0.05, ignore_z_rotation=True, randomize_initial_rotation=False
+        )
+    defaults.update(overrides)
+    return HandManipulateTask(**defaults)
+
+
+_VARIANTS = {
+    "hand_block": ("block", "random", "xyz"),
+    "hand_block_rotate_z": ("block", "ignore", "z"),
+    "hand_block_rotate_parallel": ("block", "ignore", "parallel"),
+    "hand_block_rotate_xyz": ("block", "ignore", "xyz"),
+    "hand_egg": ("egg", "random", "xyz"),
+    "hand_egg_rotate": ("egg", "ignore", "xyz"),
+    "hand_pen": ("pen", "random", "xyz"),
+    "hand_pen_rotate": ("pen", "ignore", "xyz"),
+}
+
+for _name, _args in _VARIANTS.items():
+    registry.register(_name, "hand", "manipulate")(
+        lambda _args=_args, **kwargs: _manipulate(*_args, **kwargs)
+    )

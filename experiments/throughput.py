@@ -1,7 +1,8 @@
 """Environment throughput beside the physics floor: `python -m experiments.throughput`.
 
 Per task: control steps per second of the composer environment, of `GoalEnv`, and of the raw
-physics floor (20 x `mj_step` on the same compiled model, one MjData). Then `BatchedGoalEnv` for
+physics floor (the task's control mapping then 20 x `mj_step` on the same compiled model, one
+MjData). Then `BatchedGoalEnv` for
 several `num_envs` and thread counts beside the batched floor: `mujoco.batch` stepping the same
 model on the same threads with no task logic. All figures are medians over repeats, measured
 in one run (the machine is shared and noisy: compare ratios, not absolute numbers across runs).
@@ -20,16 +21,19 @@ import tyro
 
 import tasks
 from tasks.adapter import GoalEnv
-from tasks.batched import BatchedGoalEnv
+from tasks.batched import KERNEL_FIELDS, BatchedGoalEnv, BatchFields
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class ThroughputConfig:
     """Settings of the throughput benchmark."""
 
-    tasks: tuple[str, ...] = tasks.ALL
+    tasks: tuple[str, ...] = tasks.names_by_tag("fetch") + (
+        "hand_block_rotate_z",
+        "hand_egg_rotate",
+    )
     """Tasks for the single-environment table."""
-    batched_tasks: tuple[str, ...] = ("fetch_push",)
+    batched_tasks: tuple[str, ...] = ("fetch_push", "hand_block_rotate_z")
     """Tasks for the batched table."""
     num_envs: tuple[int, ...] = (1, 2, 8, 32, 128)
     """Batch sizes to measure."""
@@ -52,10 +56,6 @@ def _median_rate(run, count: int, repeats: int) -> float:
         run()
         rates.append(count / (time.perf_counter() - start))
     return statistics.median(rates)
-
-
-def _random_mocap_offsets(rng, shape):
-    return rng.uniform(-0.05, 0.05, size=shape)
 
 
 def single_env_rates(name: str, steps: int, repeats: int) -> dict:
@@ -83,12 +83,11 @@ def single_env_rates(name: str, steps: int, repeats: int) -> dict:
     data = mujoco.MjData(model)
     env.reset()
     mujoco.mj_copyData(data, model, env.physics.data.ptr)
-    mocap = task.layout.gripper_mocap
-    offsets = _random_mocap_offsets(rng, (steps, 3))
 
     def run_floor():
-        for offset in offsets:
-            data.mocap_pos[mocap] = data.xpos[task.layout.gripper_body] + offset
+        # The task's own control mapping, then 20 x mj_step: no validation, no observation.
+        for action in actions:
+            task.apply_action(data, action)
             mujoco.mj_step(model, data, substeps)
 
     run_composer(), run_goal_env(), run_floor()  # warm-up
@@ -117,20 +116,18 @@ def batched_rates(name: str, num_envs: int, num_threads: int, env_steps: int, re
             for action in actions:
                 env.step(action)
 
-    # The floor runs the same control pattern (mocap = gripper + random offset each step) with
-    # no task logic: raw mj_step of the same model on the same threads.
+    # The floor: the task's control mapping on the batch's fields, then raw mj_step of the
+    # same model on the same threads; no validation, observation or reward.
     floor = mujoco.batch.Batch(env.model, num_envs, num_threads)
     floor.state[...] = env.sample_initial_states(num_envs)
-    floor_mocap, floor_xpos = floor.bind("mocap_pos"), floor.bind("xpos")
+    fields = BatchFields(floor, KERNEL_FIELDS)
     floor.forward()
     substeps = env.task.physics_steps_per_control_step
-    mocap, gripper = env.task.layout.gripper_mocap, env.task.layout.gripper_body
-    offsets = _random_mocap_offsets(rng, (length, num_envs, 3))
 
     def run_floor():
         for _ in range(control_steps // length):
-            for offset in offsets:
-                floor_mocap[:, mocap] = floor_xpos[:, gripper] + offset
+            for action in actions:
+                env.task.apply_action(fields, action)
                 floor.step(nstep=substeps)
 
     count = control_steps * num_envs

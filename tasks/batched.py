@@ -46,7 +46,7 @@ class PhysicsDivergenceError(RuntimeError):
         self.env_ids = np.asarray(env_ids)
 
 
-class _BatchFields:
+class BatchFields:
     """MjData-like attribute access to a batch's live `[num_envs, ...]` arrays."""
 
     def __init__(self, batch, names):
@@ -88,7 +88,7 @@ class BatchedGoalEnv:
         self._batch = mujoco.batch.Batch(self._model, self._num_envs, int(num_threads))
         if self._batch.nstate != mujoco.mj_stateSize(self._model, STATE_SPEC):
             raise RuntimeError("mujoco.batch state rows are not mjSTATE_INTEGRATION rows")
-        self.data = _BatchFields(self._batch, KERNEL_FIELDS)
+        self.data = BatchFields(self._batch, KERNEL_FIELDS)
         self._substeps = self._task.physics_steps_per_control_step
         self._spec = self._task.goal_spec
         self._step_count: int | None = None

@@ -8,6 +8,9 @@ from collections.abc import Sequence
 
 from dm_control import composer, mjcf
 
+# Geoms that show but never collide (group 2: drawn by default, ignored by contacts).
+VISUAL_ONLY = {"contype": 0, "conaffinity": 0, "group": 2}
+
 
 class PrimitiveProp(composer.Entity):
     """A single-geom rigid object (box, cylinder, sphere, capsule, ellipsoid)."""
@@ -90,10 +93,8 @@ class TargetMarker(composer.Entity):
             type="sphere",
             size=[radius],
             rgba=list(rgba),
-            contype=0,
-            conaffinity=0,
-            group=2,
             mass=1e-6,
+            **VISUAL_ONLY,
         )
 
     @property
@@ -124,7 +125,7 @@ class FacedBlock(composer.Entity):
         visual_only: bool = False,
     ):
         self._mjcf_root = mjcf.RootElement(model=name)
-        collide = {} if not visual_only else dict(contype=0, conaffinity=0, group=2)
+        collide = VISUAL_ONLY if visual_only else {}
         alpha = 0.5 if visual_only else 1.0
         body = self._mjcf_root.worldbody
         body.add(
@@ -148,10 +149,8 @@ class FacedBlock(composer.Entity):
                 pos=pos,
                 size=size,
                 rgba=list(colour[:3]) + [alpha],
-                contype=0,
-                conaffinity=0,
-                group=2,
                 mass=1e-6,
+                **VISUAL_ONLY,
             )
 
     @property
@@ -167,7 +166,7 @@ def hand_object(kind: str, visual_only: bool = False) -> composer.Entity:
     Raises:
         ValueError: an unknown kind.
     """
-    collide = dict(contype=0, conaffinity=0, group=2) if visual_only else {}
+    collide = VISUAL_ONLY if visual_only else {}
     alpha = 0.45 if visual_only else 1.0
     if kind == "block":
         return FacedBlock(visual_only=visual_only)

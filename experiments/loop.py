@@ -229,7 +229,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             state = agent.update_normalizer(state, episodes)
             state, metrics = agent.train_cycle(state, replay)
             cycle_metrics.append(metrics)
-            train_success.append(success.mean())
+            train_success.append(np.mean(success, dtype=np.float64))
             env_steps += episode_steps
         _, eval_success, _ = collect(eval_env, agent, policy_params(state), act_key, False)
         metrics = jax.tree.map(lambda *x: float(np.mean(x)), *cycle_metrics)
@@ -240,8 +240,8 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             "env_steps": env_steps,
             "sgd_steps": int(state.steps),
             "wall_clock": elapsed,
-            "train/success_rate": float(np.mean(train_success)),
-            "eval/success_rate": float(eval_success.mean()),
+            "train/success_rate": float(np.mean(train_success, dtype=np.float64)),
+            "eval/success_rate": float(np.mean(eval_success, dtype=np.float64)),
             "time/env_steps_per_second": config.cycles * episode_steps / epoch_seconds,
             **metrics,
         }
@@ -356,7 +356,7 @@ def evaluate_policy(
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
     _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False)
-    return float(success.mean()), (agent, state)
+    return float(np.mean(success, dtype=np.float64)), (agent, state)
 
 
 def _agent_kwargs(saved: dict) -> dict:

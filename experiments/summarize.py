@@ -19,7 +19,7 @@ from experiments.plot import _runs
 def first_reach(records, threshold: float, key: str = "eval/success_rate"):
     """(env_steps, minutes) of the first record with `key` >= threshold, or None."""
     for record in records:
-        if record.get(key, -1) >= threshold:
+        if record.get(key, -1) >= threshold - 1e-6:  # float32 success rates: 0.9 is 0.8999...8
             return record["env_steps"], record["wall_clock"] / 60
     return None
 

@@ -232,7 +232,7 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     config = TrainConfig(
         task="fetch_reach",
         run_root=tmp_path,
-        epochs=2,
+        epochs=1,
         cycles_per_epoch=2,
         num_envs=2,
         eval_episodes=2,

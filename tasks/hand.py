@@ -183,6 +183,7 @@ class HandManipulateTask(_HandTaskBase):
         self._target_position = target_position
         self._target_rotation = target_rotation
         self._randomize_initial_rotation = randomize_initial_rotation
+        self._reference_prop = prop is None
         self._prop = prop if prop is not None else hand_object(object_kind)
         marker = hand_object(object_kind, visual_only=True) if prop is None else TargetMarker()
         self._prop_frame = self._arena.attach(self._prop)
@@ -237,7 +238,7 @@ class HandManipulateTask(_HandTaskBase):
             data.qvel[:] = 0.0
             adr = layout.object_qpos
             data.qpos[adr : adr + 3] = OBJECT_START + random_state.normal(0, OBJECT_START_NOISE, 3)
-            if self._object_kind == "pen" and self._prop_is_reference:
+            if self._object_kind == "pen" and self._reference_prop:
                 quat = PEN_START_QUAT
             elif self._randomize_initial_rotation:
                 quat = sample_rotation(self._target_rotation, random_state)
@@ -253,10 +254,6 @@ class HandManipulateTask(_HandTaskBase):
         data.mocap_pos[layout.target_mocap], data.mocap_quat[layout.target_mocap] = (
             self.sample_goal(physics, random_state)
         )
-
-    @property
-    def _prop_is_reference(self):
-        return not isinstance(self._prop, TargetMarker) and self._prop.mjcf_model.model == "pen"
 
     def sample_goal(self, physics, random_state):
         """Marker position (goal position + display offset) and goal quaternion."""

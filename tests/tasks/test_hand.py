@@ -146,3 +146,15 @@ def test_relative_control_centres_on_the_current_pose():
     np.testing.assert_allclose(
         data.ctrl[layout.actuators], np.clip(expected, layout.ctrl_low, layout.ctrl_high)
     )
+
+
+def test_a_user_defined_object_runs_in_the_hand():
+    from tasks.entities.props import PrimitiveProp
+
+    ball = PrimitiveProp("sphere", [0.025], 0.06, condim=4, name="ball")
+    env = GoalEnv(tasks.load("hand_egg_rotate", seed=0, prop=ball))
+    timestep = env.reset()
+    assert timestep.observation.achieved_goal[2] > 0.04  # resting in the palm
+    for _ in range(10):
+        timestep = env.step(np.zeros(20))
+    assert timestep.observation.observation.shape == (61,)

@@ -346,8 +346,8 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
 
 def evaluate_policy(
     task: str, checkpoint: pathlib.Path, episodes: int, seed: int, num_threads: int = 0
-) -> tuple[float, list | None]:
-    """Final-step success rate of a saved policy over `episodes` episodes."""
+) -> tuple[float, tuple[Agent, TrainingState]]:
+    """Final-step success rate of a saved policy over `episodes` episodes, and the policy."""
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})
     agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))

@@ -105,10 +105,6 @@ class FetchLayout:
     def has_object(self) -> bool:
         return self.object_body >= 0
 
-    @property
-    def observation_dim(self) -> int:
-        return 25 if self.has_object else 10
-
 
 def fetch_apply_action(data, layout: FetchLayout, action: np.ndarray) -> None:
     """Turns a validated action into mocap and finger targets, in place.

@@ -36,6 +36,7 @@ class GoalTask(composer.Task, abc.ABC):
         self._episode_length = int(episode_length)
         self.set_timesteps(control_timestep=control_timestep, physics_timestep=physics_timestep)
         self._cache = None
+        self._forward_before_observing = False
         self._task_observables = {}
         for key in OBSERVATION_KEYS + ("is_success",):
             obs = observable.Generic(self._make_reader(key))
@@ -64,6 +65,12 @@ class GoalTask(composer.Task, abc.ABC):
         return self._episode_length
 
     @property
+    def observation_stage(self) -> int:
+        """The mjtStage computed after each step for the observation: mjSTAGE_VEL, or
+        mjSTAGE_ACC when it reads acceleration-stage sensors (touch). Both step paths use it."""
+        return mujoco.mjtStage.mjSTAGE_VEL
+
+    @property
     def time_limit(self) -> float:
         """A limit half a step past the last step, so float error never adds or drops one."""
         return (self._episode_length - 0.5) * self.control_timestep
@@ -77,6 +84,11 @@ class GoalTask(composer.Task, abc.ABC):
         return specs.BoundedArray((dim,), np.float64, -np.ones(dim), np.ones(dim), name="action")
 
     def _observed(self, physics):
+        if self._forward_before_observing:
+            # dm_control's reset ends with a forward pass without actuation; contact forces
+            # (touch) must include the servos, as mujoco.batch's forward has them.
+            self._forward_before_observing = False
+            mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
         if self._cache is None:
             observation, achieved, desired = self.observe(physics.data)
             success = self.goal_spec.success_fn(achieved, desired)
@@ -93,6 +105,7 @@ class GoalTask(composer.Task, abc.ABC):
 
     def initialize_episode(self, physics, random_state):
         self._cache = None
+        self._forward_before_observing = self.observation_stage == mujoco.mjtStage.mjSTAGE_ACC
 
     def before_step(self, physics, action, random_state):
         action = kernels.validate_action(action, self.goal_spec.action_dim)
@@ -103,7 +116,11 @@ class GoalTask(composer.Task, abc.ABC):
         # The environment steps with plain mj_step (legacy_step=False), which leaves derived
         # fields one substep behind; bring positions, velocities and sensors up to the new
         # state, as mujoco.batch does with stage=mjSTAGE_VEL, so both paths observe alike.
-        mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
+        # Touch sensors need the contact forces of the new state: mj_forward (mjSTAGE_ACC).
+        if self.observation_stage == mujoco.mjtStage.mjSTAGE_ACC:
+            mujoco.mj_forward(physics.model.ptr, physics.data.ptr)
+        else:
+            mujoco.mj_step1(physics.model.ptr, physics.data.ptr)
         self._cache = None
 
     def get_reward(self, physics):

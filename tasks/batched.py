@@ -169,7 +169,7 @@ class BatchedGoalEnv:
                 f"expected {self._batch.state.shape}"
             )
         self._batch.state[...] = initial_states
-        self._call(self._batch.forward, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self._call(self._batch.forward, stage=self._task.observation_stage)
         self._step_count = 0
         return self.observe()
 
@@ -200,7 +200,7 @@ class BatchedGoalEnv:
                 f"episode of {self._spec.episode_length} steps is over; call reset() first"
             )
         self._task.apply_action(self.data, action)
-        self._call(self._batch.step, nstep=self._substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
+        self._call(self._batch.step, nstep=self._substeps, stage=self._task.observation_stage)
         self._step_count += 1
         observation = self.observe()
         reward = np.asarray(

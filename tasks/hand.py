@@ -1,9 +1,10 @@
 """The Shadow Hand tasks: in-hand manipulation of a block, an egg and a pen.
 
 One `HandManipulateTask` configured by the object and the target modes (robot-facts B8). It
-keeps the goal in the simulation state on mocap markers and route the
+keeps the goal in the simulation state on mocap markers and routes the
 per-step logic through `tasks.common.kernels` like the Fetch tasks, so `GoalEnv`,
-`BatchedGoalEnv` and training work unchanged. (`hand_reach` is not built yet.)
+`BatchedGoalEnv` and training work unchanged. `HandReachTask` (robot-facts B10) moves
+fingertips to targets shown by five mocap markers.
 """
 
 import itertools
@@ -15,9 +16,9 @@ from dm_control import composer
 from tasks.base import GoalTask
 from tasks.common import kernels, registry
 from tasks.common.assets import asset_path
-from tasks.common.goals import GoalSpec, pose_goal_fns
+from tasks.common.goals import GoalSpec, pose_goal_fns, position_goal_fns
 from tasks.entities.props import TargetMarker, hand_object
-from tasks.entities.robots import ShadowHand
+from tasks.entities.robots import FINGERTIPS, ShadowHand
 
 MOUNT_POS = (1.0, 1.25, 0.15)
 MOUNT_EULER = (1.5708, 0.0, 3.14159)
@@ -30,6 +31,21 @@ SETTLE_STEPS = 10  # control steps with a = 0 before an episode (robot-facts B8)
 MARKER_OFFSET = np.array([0.15, 0.0, 0.0])  # where the target shows when position is ignored
 PEN_START_QUAT = np.array([0.7702, -0.4207, 0.4207, -0.2298])
 ACTION_DIM = 20
+TOUCH_MODES = (None, "boolean", "continuous")
+# HandReach (robot-facts B10): the start pose in HAND_JOINTS order, and where tips meet.
+REACH_INITIAL_QPOS = np.array([
+    -0.1651, -0.3197,
+    0.1434, 0.3203, 0.7126, 0.6705,
+    0.0002, 0.3153, 0.7660, 0.7323,
+    0.0004, 0.3674, 0.7120, 0.6699,
+    0.0525, -0.1362, 0.3987, 0.7416, 0.7041,
+    0.0037, 0.5506, -0.0145, -0.0015, -0.7895,
+])  # fmt: skip
+REACH_MEETING_OFFSET = np.array([0.0, -0.09, 0.05])  # from the palm
+REACH_MEETING_NOISE = 0.005
+REACH_STOP_SHORT = 0.005  # each moving tip stops this far from the meeting point
+REACH_KEEP_INITIAL = 0.1  # probability that the goal is the initial fingertip positions
+REACH_THRESHOLD = 0.01
 
 
 def _axis_angle_quat(axis, angle):
@@ -78,10 +94,19 @@ class _HandTaskBase(GoalTask):
     """Shared hand set-up (arena, mounted hand, action mapping), for manipulation and reach."""
 
     def __init__(
-        self, *, episode_length, relative_control, control_timestep=0.04, physics_timestep=0.002
+        self,
+        *,
+        episode_length,
+        relative_control,
+        touch_sensors=None,
+        control_timestep=0.04,
+        physics_timestep=0.002,
     ):
+        if touch_sensors not in TOUCH_MODES:
+            raise ValueError(f"touch_sensors must be one of {TOUCH_MODES}, got {touch_sensors!r}")
+        self._touch = touch_sensors
         self._arena = composer.Arena(xml_path=str(asset_path("hand", "scene.xml")))
-        self._hand = ShadowHand()
+        self._hand = ShadowHand(touch_sensors=touch_sensors is not None)
         frame = self._arena.attach(self._hand)
         frame.pos, frame.euler = list(MOUNT_POS), list(MOUNT_EULER)
         self._relative_control = bool(relative_control)
@@ -102,6 +127,23 @@ class _HandTaskBase(GoalTask):
     @property
     def goal_spec(self) -> GoalSpec:
         return self._goal_spec
+
+    @property
+    def layout(self):
+        if self._layout is None:
+            raise RuntimeError("the task's layout exists once its physics is compiled")
+        return self._layout
+
+    @property
+    def observation_stage(self) -> int:
+        if self._touch is None:
+            return mujoco.mjtStage.mjSTAGE_VEL
+        return mujoco.mjtStage.mjSTAGE_ACC  # touch reads the contact forces of the new state
+
+    @property
+    def touch_dim(self) -> int:
+        """Touch readings appended to the observation (0 without touch sensors)."""
+        return len(self._hand.touch_sensors)
 
     def _hand_layout(self, physics) -> dict:
         model = physics.model
@@ -128,6 +170,13 @@ class _HandTaskBase(GoalTask):
                 [int(model.jnt_qposadr[p]) if p >= 0 else -1 for p in partner]
             ),
             relative=self._relative_control,
+            fingertip_sites=np.array(
+                [int(physics.bind(s).element_id) for s in self._hand.fingertips]
+            ),
+            touch_adr=np.array(
+                [int(physics.bind(s).adr) for s in self._hand.touch_sensors], dtype=int
+            ),
+            touch_boolean=self._touch == "boolean",
         )
 
     def _settle(self, physics):
@@ -155,6 +204,8 @@ class HandManipulateTask(_HandTaskBase):
         ignore_z_rotation: compare only the object's axis (the pen).
         randomize_initial_rotation: start in a random orientation of the target mode.
         relative_control: servo targets relative to the current joint positions.
+        touch_sensors: None, "boolean" or "continuous": append the 18 touch readings of the
+            palm and finger segments to the observation (61 + 18).
         prop: any free `composer.Entity` as the object (its marker is then a plain sphere).
     """
 
@@ -169,6 +220,7 @@ class HandManipulateTask(_HandTaskBase):
         ignore_z_rotation: bool = False,
         randomize_initial_rotation: bool = True,
         relative_control: bool = False,
+        touch_sensors: str | None = None,
         prop: composer.Entity | None = None,
         episode_length: int = 100,
     ):
@@ -178,7 +230,11 @@ class HandManipulateTask(_HandTaskBase):
             raise ValueError(f"target_rotation must be z, parallel or xyz, got {target_rotation!r}")
         if prop is not None and not isinstance(prop, composer.Entity):
             raise ValueError(f"prop must be a composer.Entity, got {type(prop).__name__}")
-        super().__init__(episode_length=episode_length, relative_control=relative_control)
+        super().__init__(
+            episode_length=episode_length,
+            relative_control=relative_control,
+            touch_sensors=touch_sensors,
+        )
         self._object_kind = object_kind
         self._target_position = target_position
         self._target_rotation = target_rotation
@@ -200,14 +256,10 @@ class HandManipulateTask(_HandTaskBase):
             rotation,
             reward_type,
         )
-        self._goal_spec = GoalSpec(61, 7, ACTION_DIM, self.episode_length, reward_fn, success_fn)
+        self._goal_spec = GoalSpec(
+            61 + self.touch_dim, 7, ACTION_DIM, self.episode_length, reward_fn, success_fn
+        )
         self._layout = None
-
-    @property
-    def layout(self) -> kernels.HandLayout:
-        if self._layout is None:
-            raise RuntimeError("the task's layout exists once its physics is compiled")
-        return self._layout
 
     @property
     def prop(self):
@@ -217,16 +269,13 @@ class HandManipulateTask(_HandTaskBase):
         model = physics.model
         body = int(model.name2id(self._prop_frame.full_identifier, "body"))
         marker_body = int(model.name2id(self._marker_frame.full_identifier, "body"))
-        self._layout = kernels.HandLayout(
+        self._layout = kernels.HandManipulateLayout(
             **self._hand_layout(physics),
             object_body=body,
             object_qpos=int(physics.bind(self._prop_joint).qposadr),
             object_dof=int(physics.bind(self._prop_joint).dofadr),
             target_mocap=int(model.body_mocapid[marker_body]),
             marker_offset=MARKER_OFFSET if self._target_position == "ignore" else np.zeros(3),
-            fingertip_sites=np.array(
-                [int(physics.bind(s).element_id) for s in self._hand.fingertips]
-            ),
         )
 
     def initialize_episode(self, physics, random_state):
@@ -268,6 +317,98 @@ class HandManipulateTask(_HandTaskBase):
         return kernels.hand_manipulate_observe(data, self.layout)
 
 
+class HandReachTask(_HandTaskBase):
+    """Move the fingertips to five target points (robot-facts B10).
+
+    The goal: the thumb and one random finger each stop REACH_STOP_SHORT before a meeting
+    point above the palm; the other tips keep their start positions (with probability
+    REACH_KEEP_INITIAL all five do). Observation 63 (+ touch), goal 15, 50-step episodes.
+
+    Args:
+        reward_type: "sparse" (-(d > 0.01)) or "dense" (-d), d the 15-D distance.
+        distance_threshold: success radius of the 15-D distance.
+        relative_control, touch_sensors: as for HandManipulateTask.
+    """
+
+    def __init__(
+        self,
+        *,
+        reward_type: str = "sparse",
+        distance_threshold: float = REACH_THRESHOLD,
+        relative_control: bool = False,
+        touch_sensors: str | None = None,
+        episode_length: int = 50,
+    ):
+        super().__init__(
+            episode_length=episode_length,
+            relative_control=relative_control,
+            touch_sensors=touch_sensors,
+        )
+        colours = [
+            (0.9, 0.2, 0.2),
+            (0.2, 0.8, 0.2),
+            (0.2, 0.4, 0.9),
+            (0.9, 0.8, 0.1),
+            (0.8, 0.3, 0.9),
+        ]
+        self._marker_frames = []
+        for tip, colour in zip(FINGERTIPS, colours):
+            frame = self._arena.attach(
+                TargetMarker(radius=0.005, rgba=(*colour, 0.6), name=f"target_{tip}")
+            )
+            frame.mocap = True
+            self._marker_frames.append(frame)
+        reward_fn, success_fn = position_goal_fns(distance_threshold, reward_type)
+        self._goal_spec = GoalSpec(
+            63 + self.touch_dim, 15, ACTION_DIM, self.episode_length, reward_fn, success_fn
+        )
+        self._layout = None
+        self._initial_tips = None
+        self._palm = None
+
+    def after_compile(self, physics, random_state):
+        model = physics.model
+        mocaps = [
+            int(model.body_mocapid[model.name2id(f.full_identifier, "body")])
+            for f in self._marker_frames
+        ]
+        self._layout = kernels.HandReachLayout(
+            **self._hand_layout(physics), target_mocaps=np.array(mocaps)
+        )
+        # The start pose is fixed: its fingertips and palm are computed once per compile.
+        self._set_initial_pose(physics)
+        self._initial_tips = physics.data.site_xpos[self._layout.fingertip_sites].copy()
+        self._palm = physics.bind(self._hand.palm).xpos.copy()
+
+    def _set_initial_pose(self, physics):
+        data = physics.data
+        data.qpos[:] = 0.0
+        data.qvel[:] = 0.0
+        data.qpos[self._layout.hand_qpos] = REACH_INITIAL_QPOS
+        data.ctrl[:] = 0.0
+        mujoco.mj_forward(physics.model.ptr, data.ptr)
+
+    def initialize_episode(self, physics, random_state):
+        super().initialize_episode(physics, random_state)
+        self._set_initial_pose(physics)
+        physics.data.mocap_pos[self._layout.target_mocaps] = self.sample_goal(random_state)
+
+    def sample_goal(self, random_state) -> np.ndarray:
+        """[5, 3] fingertip targets (FF, MF, RF, LF, TH)."""
+        goal = self._initial_tips.copy()
+        meeting = self._palm + REACH_MEETING_OFFSET + random_state.normal(0, REACH_MEETING_NOISE, 3)
+        finger = random_state.randint(4)  # FF, MF, RF or LF meets the thumb (index 4)
+        for tip in (4, finger):
+            direction = meeting - goal[tip]
+            goal[tip] = meeting - REACH_STOP_SHORT * direction / np.linalg.norm(direction)
+        if random_state.uniform() < REACH_KEEP_INITIAL:
+            goal = self._initial_tips.copy()
+        return goal
+
+    def observe(self, data):
+        return kernels.hand_reach_observe(data, self.layout)
+
+
 def _manipulate(object_kind, target_position, target_rotation, **overrides):
     defaults = dict(
         object_kind=object_kind, target_position=target_position, target_rotation=target_rotation
@@ -290,6 +431,8 @@ _VARIANTS = {
     "hand_pen": ("pen", "random", "xyz"),
     "hand_pen_rotate": ("pen", "ignore", "xyz"),
 }
+
+registry.register("hand_reach", "hand", "reach")(HandReachTask)
 
 for _name, _args in _VARIANTS.items():
     registry.register(_name, "hand", "manipulate")(

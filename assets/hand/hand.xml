@@ -133,6 +133,30 @@
       </body>
     </body>
   </worldbody>
+  <contact>
+    <!-- Hand geoms do not collide with each other (conaffinity 0) except these 19 pairs:
+         neighbouring fingertips, thumb against the fingers, thumb against the palm
+         (robot-facts B2 gives the count and condim 1; the choice of pairs is ours). -->
+    <pair geom1="C_ffdistal" geom2="C_mfdistal" condim="1"/>
+    <pair geom1="C_mfdistal" geom2="C_rfdistal" condim="1"/>
+    <pair geom1="C_rfdistal" geom2="C_lfdistal" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_ffdistal" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_ffmiddle" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_mfdistal" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_mfmiddle" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_rfdistal" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_rfmiddle" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_lfdistal" condim="1"/>
+    <pair geom1="C_thdistal" geom2="C_lfmiddle" condim="1"/>
+    <pair geom1="C_thmiddle" geom2="C_ffdistal" condim="1"/>
+    <pair geom1="C_thmiddle" geom2="C_mfdistal" condim="1"/>
+    <pair geom1="C_thmiddle" geom2="C_rfdistal" condim="1"/>
+    <pair geom1="C_thmiddle" geom2="C_lfdistal" condim="1"/>
+    <pair geom1="C_palm0" geom2="C_thdistal" condim="1"/>
+    <pair geom1="C_palm0" geom2="C_thmiddle" condim="1"/>
+    <pair geom1="C_palm1" geom2="C_thmiddle" condim="1"/>
+    <pair geom1="C_palm1" geom2="C_thdistal" condim="1"/>
+  </contact>
   <tendon>
     <!-- Couples each finger's distal joint (J0) to its middle joint (J1): the length
          0.00705 J0 - 0.00805 J1 stays within +-0.001 (robot-facts B5). -->

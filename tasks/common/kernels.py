@@ -174,9 +174,9 @@ def fetch_observe(data, layout: FetchLayout):
     return observation, object_pos.copy(), desired_goal
 
 
-@dataclasses.dataclass(frozen=True, eq=False)
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
 class HandLayout:
-    """Indices of the Shadow Hand per-step logic, for one compiled model.
+    """Indices of the Shadow Hand's per-step logic, for one compiled model.
 
     Attributes:
         hand_qpos, hand_dof: [24] addresses of the hand joints (reference order).
@@ -184,10 +184,9 @@ class HandLayout:
         actuator_qpos: [20] qpos address of each servo's joint; actuator_partner_qpos: the
             coupled distal joint of a J1 servo (-1 otherwise), for relative control.
         relative: servo targets relative to the current joint positions.
-        object_body, object_qpos, object_dof: the object's body and free-joint addresses.
-        target_mocap: mocap index of the goal marker; marker_offset: where the marker is shown
-            relative to the goal position (when the position is ignored).
         fingertip_sites: [5] site ids of the finger tips (FF, MF, RF, LF, TH).
+        touch_adr: sensordata addresses of the touch sensors appended to the observation
+            (empty: no touch); touch_boolean: report contact (0/1) instead of the force.
     """
 
     hand_qpos: np.ndarray
@@ -198,12 +197,33 @@ class HandLayout:
     actuator_qpos: np.ndarray
     actuator_partner_qpos: np.ndarray
     relative: bool
+    fingertip_sites: np.ndarray
+    touch_adr: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(0, int))
+    touch_boolean: bool = False
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class HandManipulateLayout(HandLayout):
+    """HandLayout plus the object and its goal marker.
+
+    Attributes:
+        object_body, object_qpos, object_dof: the object's body and free-joint addresses.
+        target_mocap: mocap index of the goal marker; marker_offset: where the marker is shown
+            relative to the goal position (when the position is ignored).
+    """
+
     object_body: int
     object_qpos: int
     object_dof: int
     target_mocap: int
     marker_offset: np.ndarray
-    fingertip_sites: np.ndarray
+
+
+@dataclasses.dataclass(frozen=True, eq=False, kw_only=True)
+class HandReachLayout(HandLayout):
+    """HandLayout plus target_mocaps: [5] mocap indices of the fingertip goal markers."""
+
+    target_mocaps: np.ndarray
 
 
 def hand_apply_action(data, layout: HandLayout, action: np.ndarray) -> None:
@@ -224,23 +244,27 @@ def hand_apply_action(data, layout: HandLayout, action: np.ndarray) -> None:
     data.ctrl[..., layout.actuators] = ctrl
 
 
-def hand_manipulate_observe(data, layout: HandLayout):
+def hand_touch(data, layout: HandLayout):
+    """The touch readings [..., n] of the layout's sensors (0/1 when touch_boolean)."""
+    touch = data.sensordata[..., layout.touch_adr]
+    return (touch > 0.0).astype(touch.dtype) if layout.touch_boolean else touch
+
+
+def _hand_state(data, layout: HandLayout):
+    return [data.qpos[..., layout.hand_qpos], data.qvel[..., layout.hand_dof]]
+
+
+def hand_manipulate_observe(data, layout: HandManipulateLayout):
     """Observation (61), achieved goal and desired goal (7 each: position + quaternion).
 
     Order (robot-facts B9): hand qpos 24, hand qvel 24, object linear velocity 3 (world),
-    object angular velocity 3 (body frame, MuJoCo's free-joint convention), object pose 7.
+    object angular velocity 3 (body frame, MuJoCo's free-joint convention), object pose 7,
+    then the touch readings when the layout has any.
     """
     adr, dof = layout.object_qpos, layout.object_dof
     pose = data.qpos[..., adr : adr + 7]
-    observation = np.concatenate(
-        [
-            data.qpos[..., layout.hand_qpos],
-            data.qvel[..., layout.hand_dof],
-            data.qvel[..., dof : dof + 6],
-            pose,
-        ],
-        axis=-1,
-    )
+    parts = [*_hand_state(data, layout), data.qvel[..., dof : dof + 6], pose]
+    observation = np.concatenate(parts + [hand_touch(data, layout)], axis=-1)
     desired = np.concatenate(
         [
             data.mocap_pos[..., layout.target_mocap, :] - layout.marker_offset,
@@ -249,3 +273,16 @@ def hand_manipulate_observe(data, layout: HandLayout):
         axis=-1,
     )
     return observation, pose.copy(), desired
+
+
+def hand_reach_observe(data, layout: HandReachLayout):
+    """Observation (63: hand qpos 24, qvel 24, fingertip positions 15, then any touch readings),
+    achieved goal (the 15 fingertip coordinates) and desired goal (the 5 markers), robot-facts
+    B10."""
+    batch = data.qpos.shape[:-1]
+    tips = data.site_xpos[..., layout.fingertip_sites, :].reshape(*batch, 15)
+    observation = np.concatenate(
+        [*_hand_state(data, layout), tips, hand_touch(data, layout)], axis=-1
+    )
+    desired = data.mocap_pos[..., layout.target_mocaps, :].reshape(*batch, 15)
+    return observation, tips.copy(), desired

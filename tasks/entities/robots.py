@@ -69,17 +69,42 @@ HAND_JOINTS = (
     "THJ4", "THJ3", "THJ2", "THJ1", "THJ0",
 )  # fmt: skip
 FINGERTIPS = ("fftip", "mftip", "rftip", "lftip", "thtip")
+TOUCH_MARGIN = 0.002  # how far a touch site reaches past its collision geom (m)
 
 
 class ShadowHand(composer.Entity):
     """The 24-joint Shadow Dexterous Hand with 20 position actuators (robot-facts B3-B6)."""
 
-    def _build(self, name: str = "shadow_hand"):
+    def _build(self, name: str = "shadow_hand", touch_sensors: bool = False):
+        """Args:
+        touch_sensors: add a touch sensor over each of the 18 collision geoms of the palm and
+            finger segments (a site of the geom's shape, TOUCH_MARGIN larger)."""
         self._mjcf_root = mjcf.from_path(str(asset_path("hand", "hand.xml")))
         self._mjcf_root.model = name
         self._joints = tuple(self._mjcf_root.find("joint", j) for j in HAND_JOINTS)
         self._actuators = tuple(self._mjcf_root.find_all("actuator"))
         self._fingertips = tuple(self._mjcf_root.find("site", s) for s in FINGERTIPS)
+        self._palm = self._mjcf_root.find("body", "palm")
+        self._touch_sensors = self._add_touch_sensors() if touch_sensors else ()
+
+    def _add_touch_sensors(self):
+        sensors = []
+        for geom in self._mjcf_root.find_all("geom"):
+            if not geom.name.startswith("C_") or geom.name == "C_wrist":
+                continue
+            size = [s + TOUCH_MARGIN for s in geom.size]
+            placement = {"fromto": geom.fromto} if geom.fromto is not None else {"pos": geom.pos}
+            site = geom.parent.add(
+                "site",
+                name="T_" + geom.name[2:],
+                type=geom.type,
+                size=size,
+                group=4,
+                rgba=[0.2, 0.8, 0.2, 0.3],
+                **placement,
+            )
+            sensors.append(self._mjcf_root.sensor.add("touch", name=site.name, site=site))
+        return tuple(sensors)
 
     @property
     def mjcf_model(self):
@@ -96,3 +121,12 @@ class ShadowHand(composer.Entity):
     @property
     def fingertips(self):
         return self._fingertips
+
+    @property
+    def palm(self):
+        return self._palm
+
+    @property
+    def touch_sensors(self):
+        """The touch sensors (empty unless built with touch_sensors=True)."""
+        return self._touch_sensors

@@ -9,7 +9,7 @@ from tasks.adapter import GoalEnv
 from tasks.batched import STATE_SPEC, BatchedGoalEnv
 from tasks.common.goals import rotation_distance
 
-HAND_TASKS = tasks.names_by_tag("hand")
+HAND_TASKS = tasks.names_by_tag("manipulate")
 
 
 @pytest.fixture(scope="module")
@@ -110,18 +110,27 @@ def test_bad_actions_and_settings(hand_envs):
         tasks.load("hand_block", target_rotation="yaw")
 
 
-@pytest.mark.parametrize("name", ["hand_block_rotate_z", "hand_pen"])
-def test_batched_trajectories_are_bit_identical(name):
-    envs = [GoalEnv(tasks.load(name, seed=20 + i)) for i in range(2)]
+@pytest.mark.parametrize(
+    "name, kwargs",
+    [
+        ("hand_block_rotate_z", {}),
+        ("hand_pen", {}),
+        ("hand_reach", {}),
+        ("hand_egg", {"touch_sensors": "continuous"}),
+    ],
+)
+def test_batched_trajectories_are_bit_identical(name, kwargs):
+    envs = [GoalEnv(tasks.load(name, seed=20 + i, **kwargs)) for i in range(2)]
     firsts = [env.reset() for env in envs]
     states = []
     for env in envs:
         state = np.empty(mujoco.mj_stateSize(env.physics.model.ptr, STATE_SPEC))
         mujoco.mj_getState(env.physics.model.ptr, env.physics.data.ptr, state, STATE_SPEC)
         states.append(state)
-    batched = BatchedGoalEnv(name, 2, seed=0, num_threads=2)
+    batched = BatchedGoalEnv(name, 2, seed=0, num_threads=2, **kwargs)
     observation = batched.reset(np.stack(states))
     np.testing.assert_array_equal(observation.observation[0], firsts[0].observation.observation)
+    np.testing.assert_array_equal(observation.desired_goal[1], firsts[1].observation.desired_goal)
     rng = np.random.default_rng(0)
     for _ in range(30):
         actions = rng.uniform(-1, 1, (2, 20))
@@ -158,3 +167,84 @@ def test_a_user_defined_object_runs_in_the_hand():
     for _ in range(10):
         timestep = env.step(np.zeros(20))
     assert timestep.observation.observation.shape == (61,)
+
+
+# --- touch sensors ---------------------------------------------------------------------------
+
+
+def test_touch_sensors_feel_the_object_in_the_palm():
+    continuous = GoalEnv(tasks.load("hand_block", seed=0, touch_sensors="continuous"))
+    boolean = GoalEnv(tasks.load("hand_block", seed=0, touch_sensors="boolean"))
+    assert continuous.goal_spec.observation_dim == boolean.goal_spec.observation_dim == 61 + 18
+    names = [s.name for s in continuous.task.hand.touch_sensors]
+    forces, contacts = [], []
+    for env, out in ((continuous, forces), (boolean, contacts)):
+        timestep = env.reset()
+        for _ in range(5):
+            timestep = env.step(np.zeros(20))
+        out.append(timestep.observation.observation[61:])
+    force, contact = forces[0], contacts[0]
+    assert (force >= 0).all() and set(np.unique(contact)) <= {0.0, 1.0}
+    np.testing.assert_array_equal(contact, (force > 0).astype(float))  # same seed, same state
+    # The block rests on the palm: the palm feels about its weight (0.0709 kg).
+    palm = force[[names.index("T_palm0"), names.index("T_palm1")]].sum()
+    assert 0.3 < palm < 3.0
+    # Without touch sensors the observation keeps the reference's 61 entries.
+    assert GoalEnv(tasks.load("hand_block", seed=0)).goal_spec.observation_dim == 61
+    with pytest.raises(ValueError, match="touch_sensors"):
+        tasks.load("hand_block", touch_sensors="yes")
+
+
+# --- hand_reach ------------------------------------------------------------------------------
+
+# Fingertips (FF, MF, RF, LF, TH) at the reach start pose in the reference (robot-facts B10).
+REFERENCE_TIPS = np.array(
+    [
+        [0.9917, 0.7975, 0.1522],
+        [1.0209, 0.8017, 0.1519],
+        [1.0422, 0.8075, 0.1552],
+        [1.0662, 0.8231, 0.1643],
+        [0.9505, 0.8403, 0.1617],
+    ]
+)
+
+
+def test_hand_reach_episode_shapes_and_start_pose():
+    env = GoalEnv(tasks.load("hand_reach", seed=0))
+    spec = env.goal_spec
+    assert (spec.observation_dim, spec.goal_dim, spec.action_dim) == (63, 15, 20)
+    timestep = env.reset()
+    obs = timestep.observation
+    # Our MJCF's kinematics reproduce the reference's fingertips to a millimetre.
+    np.testing.assert_allclose(obs.achieved_goal.reshape(5, 3), REFERENCE_TIPS, atol=1e-3)
+    np.testing.assert_array_equal(obs.observation[48:], obs.achieved_goal)
+    steps = 0
+    while not timestep.last():
+        timestep = env.step(np.zeros(20))
+        steps += 1
+    assert steps == spec.episode_length == 50
+    assert timestep.observation.observation.shape == (63,)
+
+
+def test_hand_reach_goals_bring_the_thumb_and_one_finger_together():
+    env = GoalEnv(tasks.load("hand_reach", seed=5))
+    start = env.reset().observation.achieved_goal.reshape(5, 3)
+    moved_fingers, unchanged = [], 0
+    for _ in range(200):
+        obs = env.reset().observation
+        goal = obs.desired_goal.reshape(5, 3)
+        np.testing.assert_allclose(obs.achieved_goal.reshape(5, 3), start)  # fixed start pose
+        moved = np.flatnonzero(np.linalg.norm(goal - start, axis=1) > 1e-9)
+        if len(moved) == 0:
+            unchanged += 1
+            assert env.goal_spec.success_fn(obs.achieved_goal, obs.desired_goal) == 1.0
+            continue
+        assert moved.tolist()[-1] == 4 and len(moved) == 2  # the thumb and one finger
+        moved_fingers.append(moved[0])
+        # Each stops 5 mm short of a common meeting point, from opposite sides or not:
+        # the two targets lie within 1 cm of each other, above and beyond the palm.
+        assert np.linalg.norm(goal[4] - goal[moved[0]]) <= 0.01 + 1e-9
+        middle = goal[[4, moved[0]]].mean(axis=0)
+        np.testing.assert_allclose(middle, [1.0056, 0.8705, 0.19], atol=0.025)
+    assert 8 <= unchanged <= 35  # probability 0.1 of 200
+    assert set(moved_fingers) == {0, 1, 2, 3}

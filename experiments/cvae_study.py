@@ -15,6 +15,7 @@ from typing import Literal
 
 import tyro
 
+import tasks
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
 from experiments import plot, summarize
@@ -106,7 +107,11 @@ def main(study: CVAEStudyConfig) -> str:
                 train(dataclasses.replace(config, resume=resume))
         experiments.append(config.run_dir.parent)
     out = study.run_root / study.task
-    table = summarize.markdown([summarize.summarize(path) for path in experiments])
+    # One budget for every arm: runs that went on longer (reused ones) are cut at it.
+    episode_length = tasks.load(study.task).task.goal_spec.episode_length
+    budget = study.epochs * config.cycles * study.num_envs * episode_length
+    rows = [summarize.summarize(path, max_steps=budget) for path in experiments]
+    table = f"Budget: {budget} env steps per run.\n\n" + summarize.markdown(rows)
     (out / "cvae_study.md").write_text(table + "\n")
     plot.plot_runs(
         experiments,

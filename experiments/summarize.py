@@ -4,6 +4,7 @@ For each path (a run or a folder of seed_* runs): seeds, best and final evaluati
 the environment steps and wall-clock minutes at which the evaluation success first reached each
 threshold, as the median and the [min, max] over seeds (a seed that never got there counts as
 missing and is shown as a count).
+`--max-steps` cuts every run at the same budget, so runs that went on longer compare fairly.
 """
 
 import dataclasses
@@ -38,9 +39,13 @@ def _spread(values, fmt):
     return text
 
 
-def summarize(path: pathlib.Path, thresholds=(0.5, 0.9)) -> dict:
+def summarize(path: pathlib.Path, thresholds=(0.5, 0.9), max_steps: int | None = None) -> dict:
     runs = _runs(path)
     per_seed = [read_metrics(run) for run in runs]
+    if max_steps is not None:
+        per_seed = [[r for r in records if r["env_steps"] <= max_steps] for records in per_seed]
+        if any(not records for records in per_seed):
+            raise ValueError(f"{path}: a run has no evaluation within {max_steps} env steps")
     row = {
         "path": str(path),
         "seeds": len(runs),
@@ -86,10 +91,13 @@ class SummarizeConfig:
     """Run directories or folders of seed_* runs; one row each."""
     thresholds: tuple[float, ...] = (0.5, 0.9)
     """Evaluation-success thresholds to time."""
+    max_steps: int | None = None
+    """Ignore evaluations after this many env steps (one budget for every run)."""
 
 
 def main(config: SummarizeConfig) -> str:
-    table = markdown([summarize(p, config.thresholds) for p in config.paths], config.thresholds)
+    rows = [summarize(p, config.thresholds, config.max_steps) for p in config.paths]
+    table = markdown(rows, config.thresholds)
     print(table)
     return table
 

@@ -59,6 +59,11 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert out.stat().st_size > 1000
     table = summarize.main(summarize.SummarizeConfig(paths=(run.parent,), thresholds=(0.0,)))
     assert "| 1 |" in table  # one seed
+    # A budget cuts the run: only the first of its 3 evaluations (200 env steps each) counts.
+    full, cut = summarize.summarize(run.parent), summarize.summarize(run.parent, max_steps=250)
+    assert (full["steps"], cut["steps"]) == ([600], [200])
+    with pytest.raises(ValueError, match="no evaluation within"):
+        summarize.summarize(run.parent, max_steps=100)
 
 
 def test_resume_reproduces_the_uninterrupted_run(tmp_path):

@@ -34,6 +34,8 @@ class TrainConfig:
     """Evaluation episodes per epoch (deterministic policy, final-step success)."""
     reward_type: Literal["sparse", "dense"] = "sparse"
     """Reward of the task."""
+    touch_sensors: Literal["none", "boolean", "continuous"] = "none"
+    """Hand tasks: append the 18 touch readings to the observation."""
     max_env_steps: int | None = None
     """Stop after the epoch in which this many training environment steps are reached."""
     stop_at_success: float | None = None
@@ -58,6 +60,11 @@ class TrainConfig:
         return DEFAULT_CYCLES.get(self.task, 50)
 
     @property
+    def env_kwargs(self) -> dict:
+        """Task options of the training and evaluation environments."""
+        return env_kwargs(self.reward_type, self.touch_sensors)
+
+    @property
     def run_dir(self) -> pathlib.Path:
         return self.run_root / self.task / self.experiment / f"seed_{self.seed}"
 
@@ -77,10 +84,20 @@ class TrainConfig:
             raise ValueError(f"num_threads must be non-negative, got {self.num_threads}")
         if self.overwrite and self.resume:
             raise ValueError("choose one of --overwrite and --resume")
+        if self.touch_sensors != "none" and self.task not in tasks.names_by_tag("hand"):
+            raise ValueError(f"touch_sensors needs a hand task, got {self.task!r}")
         if self.max_env_steps is not None and self.max_env_steps < 1:
             raise ValueError(f"max_env_steps must be positive, got {self.max_env_steps}")
         self.agent.validate()
         return self
+
+
+def env_kwargs(reward_type: str = "sparse", touch_sensors: str = "none") -> dict:
+    """`tasks.load` keyword arguments of a run's settings."""
+    kwargs = {"reward_type": reward_type}
+    if touch_sensors != "none":
+        kwargs["touch_sensors"] = touch_sensors
+    return kwargs
 
 
 def to_dict(config) -> dict:

@@ -19,7 +19,7 @@ from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import PolicyParams, TrainingState, make_learner, policy_params
 from agents.types import Episodes
 from experiments import io
-from experiments.config import TrainConfig, to_dict
+from experiments.config import TrainConfig, env_kwargs, to_dict
 from tasks.batched import BatchedGoalEnv
 from tasks.common.goals import GoalSpec
 
@@ -162,14 +162,14 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         config.num_envs,
         seed=config.seed,
         num_threads=config.num_threads,
-        reward_type=config.reward_type,
+        **config.env_kwargs,
     )
     eval_env = BatchedGoalEnv(
         config.task,
         config.eval_episodes,
         seed=config.seed + 100_003,
         num_threads=config.num_threads,
-        reward_type=config.reward_type,
+        **config.env_kwargs,
     )
     spec = train_env.goal_spec
     capacity = max(1, config.agent.buffer_size // spec.episode_length)
@@ -188,7 +188,17 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     if resuming:
         payload = io.load_checkpoint(run_dir / "checkpoints" / "latest.pkl")
         saved_config = payload.get("config", {})
-        for key in ("task", "num_envs", "eval_episodes", "agent", "reward_type", "seed"):
+        saved_config.setdefault("touch_sensors", "none")  # runs from before the option
+        keys = (
+            "task",
+            "num_envs",
+            "eval_episodes",
+            "agent",
+            "reward_type",
+            "touch_sensors",
+            "seed",
+        )
+        for key in keys:
             if saved_config.get(key) != config_dict.get(key):
                 raise io.CheckpointError(
                     f"--resume: the checkpoint's {key!r} ({saved_config.get(key)}) differs from "
@@ -351,7 +361,8 @@ def evaluate_policy(
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})
     agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))
-    env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads)
+    options = env_kwargs(touch_sensors=saved_config.get("touch_sensors", "none"))
+    env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
     agent = Agent(agent_config, env.goal_spec)
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")

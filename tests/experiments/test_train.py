@@ -137,11 +137,30 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
         (dict(agent=DDPGConfig(batch_size=4096, buffer_size=1000)), "larger than the replay"),
         (dict(epochs=0), "epochs"),
         (dict(overwrite=True, resume=True), "overwrite"),
+        (dict(touch_sensors="boolean"), "needs a hand task"),
     ],
 )
 def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
     with pytest.raises(ValueError, match=match):
         train(_config(tmp_path, **overrides), progress=False)
+
+
+@pytest.mark.parametrize(
+    "task, touch", [("hand_reach", "none"), ("hand_block_rotate_z", "boolean")]
+)
+def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
+    config = _config(
+        tmp_path, task=task, touch_sensors=touch, epochs=1, cycles_per_epoch=1, num_envs=2
+    )
+    summary = train(config, progress=False)
+    records = io.read_metrics(config.run_dir)
+    episode_length = 50 if task == "hand_reach" else 100
+    assert records[-1]["env_steps"] == 2 * episode_length
+    assert np.isfinite(records[-1]["loss/critic"])
+    assert summary["trace_counts"]["train_cycle"] == 1
+    # The saved policy evaluates on the same observation (touch included).
+    result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2))
+    assert 0.0 <= result["success_rate"] <= 1.0
 
 
 def test_cvae_study_runs_its_grid(tmp_path):

@@ -38,6 +38,8 @@ class TrainConfig:
     """Hand tasks: append the 18 touch readings to the observation."""
     max_env_steps: int | None = None
     """Stop after the epoch in which this many training environment steps are reached."""
+    max_minutes: float | None = None
+    """Stop after the epoch in which this much training wall-clock time has passed."""
     stop_at_success: float | None = None
     """Stop after the first epoch whose evaluation success reaches this value."""
     overwrite: bool = False
@@ -86,6 +88,8 @@ class TrainConfig:
             raise ValueError("choose one of --overwrite and --resume")
         if self.touch_sensors != "none" and self.task not in tasks.names_by_tag("hand"):
             raise ValueError(f"touch_sensors needs a hand task, got {self.task!r}")
+        if self.max_minutes is not None and not self.max_minutes > 0:
+            raise ValueError(f"max_minutes must be positive, got {self.max_minutes}")
         if self.max_env_steps is not None and self.max_env_steps < 1:
             raise ValueError(f"max_env_steps must be positive, got {self.max_env_steps}")
         self.agent.validate()

@@ -288,7 +288,8 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             config.stop_at_success is not None
             and record["eval/success_rate"] >= config.stop_at_success
         )
-        if done_steps or done_success:
+        done_time = config.max_minutes is not None and elapsed >= 60 * config.max_minutes
+        if done_steps or done_success or done_time:
             break
     bar.close()
 

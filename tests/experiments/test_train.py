@@ -138,6 +138,7 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
         (dict(epochs=0), "epochs"),
         (dict(overwrite=True, resume=True), "overwrite"),
         (dict(touch_sensors="boolean"), "needs a hand task"),
+        (dict(max_minutes=0.0), "max_minutes"),
     ],
 )
 def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
@@ -149,8 +150,9 @@ def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
     "task, touch", [("hand_reach", "none"), ("hand_block_rotate_z", "boolean")]
 )
 def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
+    # A tiny wall-clock budget stops the run after its first epoch (of 3).
     config = _config(
-        tmp_path, task=task, touch_sensors=touch, epochs=1, cycles_per_epoch=1, num_envs=2
+        tmp_path, task=task, touch_sensors=touch, cycles_per_epoch=1, num_envs=2, max_minutes=1e-4
     )
     summary = train(config, progress=False)
     records = io.read_metrics(config.run_dir)

@@ -248,3 +248,31 @@ def test_hand_reach_goals_bring_the_thumb_and_one_finger_together():
         np.testing.assert_allclose(middle, [1.0056, 0.8705, 0.19], atol=0.025)
     assert 8 <= unchanged <= 35  # probability 0.1 of 200
     assert set(moved_fingers) == {0, 1, 2, 3}
+
+
+@pytest.mark.parametrize("name", ["hand_reach", "hand_block_rotate_z"])
+def test_seeding_repeats_starts_and_goals(name):
+    def first_observations(seed):
+        env = GoalEnv(tasks.load(name, seed=seed))
+        return [env.reset().observation for _ in range(3)]
+
+    a, b, c = first_observations(4), first_observations(4), first_observations(5)
+    for x, y in zip(a, b):
+        np.testing.assert_array_equal(x.observation, y.observation)
+        np.testing.assert_array_equal(x.desired_goal, y.desired_goal)
+    assert any(not np.array_equal(x.desired_goal, z.desired_goal) for x, z in zip(a, c))
+
+
+def test_hand_reach_bad_input():
+    env = GoalEnv(tasks.load("hand_reach", seed=0))
+    env.reset()
+    with pytest.raises(ValueError):
+        env.step(np.zeros(19))
+    with pytest.raises(ValueError):
+        env.step(np.full(20, np.inf))
+    assert env.physics.data.time == 0.0  # the bad calls stepped nothing
+    assert env.step(np.zeros(20)).mid()
+    with pytest.raises(ValueError, match="reward_type"):
+        tasks.load("hand_reach", reward_type="shaped")
+    with pytest.raises(ValueError, match="threshold"):
+        tasks.load("hand_reach", distance_threshold=0.0)

@@ -50,6 +50,8 @@ class CVAEStudyConfig:
     """alpha of the KL variants."""
     kl_estimator: Literal["moment", "monte_carlo"] = "moment"
     """KL estimator of the KL variants."""
+    kl_samples: int = 8
+    """Samples of the KL estimate (8: half the CVAE default, for the study's time budget)."""
     cvae_from: str | None = None
     """Start every guided variant from this run's CVAE (transfer from other goal settings)."""
     freeze_cvae: bool = False
@@ -65,6 +67,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         variance_exploration=variant in ("variance", "both"),
         kl_weight=study.kl_weight if variant in ("kl", "both") else 0.0,
         kl_estimator=study.kl_estimator,
+        kl_samples=study.kl_samples,
         init_from=study.cvae_from if variant != "vanilla" else None,
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
     )

@@ -58,6 +58,9 @@ class CVAEStudyConfig:
     """Keep a carried-over CVAE fixed."""
     run_root: pathlib.Path = pathlib.Path("runs")
     """Root of the runs."""
+    report_only: bool = False
+    """Train nothing: tabulate and plot the runs of the grid that exist (unfinished ones are
+    named above the table)."""
 
 
 def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConfig:
@@ -101,25 +104,35 @@ def _finished(config: TrainConfig) -> bool:
 
 
 def main(study: CVAEStudyConfig) -> str:
-    experiments = []
+    experiments, unfinished = [], []
     for variant in study.variants:
         for seed in study.seeds:
             config = variant_config(study, variant, seed)
-            if not _finished(config):
-                resume = (config.run_dir / "checkpoints" / "latest.pkl").exists()
-                train(dataclasses.replace(config, resume=resume))
-        experiments.append(config.run_dir.parent)
+            if _finished(config):
+                continue
+            if study.report_only:
+                if config.run_dir.exists():
+                    unfinished.append(f"{config.experiment}/seed_{seed}")
+                continue
+            resume = (config.run_dir / "checkpoints" / "latest.pkl").exists()
+            train(dataclasses.replace(config, resume=resume))
+        if any(config.run_dir.parent.glob("seed_*")):
+            experiments.append(config.run_dir.parent)
+    if not experiments:
+        raise FileNotFoundError(f"no runs of this grid under {study.run_root / study.task}")
     out = study.run_root / study.task
     # One budget for every arm: runs that went on longer (reused ones) are cut at it.
     episode_length = tasks.load(study.task).task.goal_spec.episode_length
     budget = study.epochs * config.cycles * study.num_envs * episode_length
     rows = [summarize.summarize(path, max_steps=budget) for path in experiments]
     table = f"Budget: {budget} env steps per run.\n\n" + summarize.markdown(rows)
+    if unfinished:
+        table = f"Unfinished runs, shown as far as they got: {', '.join(unfinished)}.\n" + table
     (out / "cvae_study.md").write_text(table + "\n")
     plot.plot_runs(
         experiments,
         out / "cvae_study.png",
-        [p.name for p in experiments],
+        [f"{p.name} ({len(list(p.glob('seed_*')))} seeds)" for p in experiments],
         title=f"{study.task}: HER with and without CVAE guidance",
     )
     print(table)

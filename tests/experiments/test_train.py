@@ -195,3 +195,8 @@ def test_cvae_study_runs_its_grid(tmp_path):
         cvae_study.variant_config = original
     assert "cvae_vanilla" in table and "cvae_both" in table
     assert (tmp_path / "fetch_reach" / "cvae_study.png").exists()
+    # report_only trains nothing: the same table; an arm with no runs is left out.
+    report = dataclasses.replace(study, report_only=True, variants=("vanilla", "both", "kl"))
+    rows = table.split("\n\n", 1)[1]
+    assert cvae_study.main(report).split("\n\n", 1)[1] == rows
+    assert not (tmp_path / "fetch_reach" / "cvae_kl").exists()

@@ -10,6 +10,7 @@ import pathlib
 import tyro
 
 from experiments import io
+from experiments.config import env_kwargs
 from experiments.loop import evaluate_policy
 
 
@@ -51,12 +52,12 @@ def main(config: EvaluateConfig) -> dict:
         render_config = render.RenderConfig(
             task=task,
             out=config.video,
-            camera="close",
             episodes=config.video_episodes,
             seed=config.seed,
         )
+        touch = payload["config"].get("touch_sensors", "none")
         frames, successes = render.render_episodes(
-            render_config, agent.policy_fn(policy_params(state))
+            render_config, agent.policy_fn(policy_params(state)), env_kwargs(touch_sensors=touch)
         )
         render.write_video(config.video, frames)
         result["video"], result["video_success"] = str(config.video), successes

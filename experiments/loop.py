@@ -342,11 +342,10 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
             task=config.task,
             out=video,
             episodes=config.video_episodes,
-            camera="close",
             seed=config.seed + 7,
         )
         frames, successes = render.render_episodes(
-            render_config, agent.policy_fn(policy_params(state))
+            render_config, agent.policy_fn(policy_params(state)), config.env_kwargs
         )
         render.write_video(video, frames)
         render.write_png(video.with_suffix(".png"), frames[len(frames) // 2])

@@ -33,8 +33,9 @@ class RenderConfig:
     """Number of episodes, one after another in the video."""
     seed: int = 0
     """Seed of the task (object starts and goals) and of random actions."""
-    camera: str = "front"
-    """Camera name in the scene: front, top or side."""
+    camera: str | None = None
+    """Camera name in the scene (Fetch: front, close, top, side; hand: front); None: the
+    task's video camera."""
     width: int = 640
     """Frame width in pixels."""
     height: int = 480
@@ -43,18 +44,22 @@ class RenderConfig:
     """Where to write a PNG frame (default: the video path with .png)."""
 
 
-def render_episodes(config: RenderConfig, policy=None) -> tuple[list[np.ndarray], list[float]]:
+def render_episodes(
+    config: RenderConfig, policy=None, task_kwargs: dict | None = None
+) -> tuple[list[np.ndarray], list[float]]:
     """Runs `config.episodes` episodes and returns their frames and final successes.
 
     Args:
         config: what to render.
         policy: optional `GoalObservation -> action`; overrides `config.policy`.
+        task_kwargs: options of `tasks.load` (a trained policy's task settings).
     """
     if config.episodes < 1:
         raise ValueError(f"episodes must be at least 1, got {config.episodes}")
     if config.width < 16 or config.height < 16:
         raise ValueError(f"frame size {config.width}x{config.height} is too small")
-    env = GoalEnv(tasks.load(config.task, seed=config.seed))
+    env = GoalEnv(tasks.load(config.task, seed=config.seed, **(task_kwargs or {})))
+    camera = config.camera or env.task.video_camera
     rng = np.random.default_rng(config.seed)
     if policy is None:
         if config.policy == "scripted":
@@ -67,7 +72,7 @@ def render_episodes(config: RenderConfig, policy=None) -> tuple[list[np.ndarray]
             policy = lambda _: rng.uniform(-1, 1, env.goal_spec.action_dim)  # noqa: E731
 
     def frame():
-        return env.render(config.height, config.width, config.camera)
+        return env.render(config.height, config.width, camera)
 
     frames, successes = [], []
     for _ in range(config.episodes):

@@ -65,6 +65,11 @@ class GoalTask(composer.Task, abc.ABC):
         return self._episode_length
 
     @property
+    def video_camera(self) -> str:
+        """The scene camera that videos of this task use by default."""
+        return "front"
+
+    @property
     def observation_stage(self) -> int:
         """The mjtStage computed after each step for the observation: mjSTAGE_VEL, or
         mjSTAGE_ACC when it reads acceleration-stage sensors (touch). Both step paths use it."""

@@ -243,6 +243,10 @@ class FetchTask(GoalTask):
         return self._prop
 
     @property
+    def video_camera(self) -> str:
+        return "close"
+
+    @property
     def goal_spec(self) -> GoalSpec:
         return self._goal_spec
 

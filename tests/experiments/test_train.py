@@ -152,7 +152,14 @@ def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
 def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     # A tiny wall-clock budget stops the run after its first epoch (of 3).
     config = _config(
-        tmp_path, task=task, touch_sensors=touch, cycles_per_epoch=1, num_envs=2, max_minutes=1e-4
+        tmp_path,
+        task=task,
+        touch_sensors=touch,
+        cycles_per_epoch=1,
+        num_envs=2,
+        max_minutes=1e-4,
+        video=True,
+        video_episodes=1,
     )
     summary = train(config, progress=False)
     records = io.read_metrics(config.run_dir)
@@ -161,8 +168,12 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     assert np.isfinite(records[-1]["loss/critic"])
     assert summary["trace_counts"]["train_cycle"] == 1
     # The saved policy evaluates on the same observation (touch included).
-    result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2))
-    assert 0.0 <= result["success_rate"] <= 1.0
+    assert (config.run_dir / "final_policy.mp4").stat().st_size > 1000  # the hand's camera
+    video = tmp_path / "eval.mp4"
+    result = evaluate.main(
+        evaluate.EvaluateConfig(path=config.run_dir, episodes=2, video=video, video_episodes=1)
+    )
+    assert 0.0 <= result["success_rate"] <= 1.0 and video.stat().st_size > 1000
 
 
 def test_cvae_study_runs_its_grid(tmp_path):

@@ -158,7 +158,7 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
         cycles_per_epoch=1,
         num_envs=2,
         max_minutes=1e-4,
-        video=True,
+        video=task == "hand_reach",  # one video suffices to check the hand's camera
         video_episodes=1,
     )
     summary = train(config, progress=False)
@@ -168,12 +168,14 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     assert np.isfinite(records[-1]["loss/critic"])
     assert summary["trace_counts"]["train_cycle"] == 1
     # The saved policy evaluates on the same observation (touch included).
-    assert (config.run_dir / "final_policy.mp4").stat().st_size > 1000  # the hand's camera
-    video = tmp_path / "eval.mp4"
+    video = tmp_path / "eval.mp4" if config.video else None
     result = evaluate.main(
         evaluate.EvaluateConfig(path=config.run_dir, episodes=2, video=video, video_episodes=1)
     )
-    assert 0.0 <= result["success_rate"] <= 1.0 and video.stat().st_size > 1000
+    assert 0.0 <= result["success_rate"] <= 1.0
+    if config.video:
+        assert (config.run_dir / "final_policy.mp4").stat().st_size > 1000
+        assert video.stat().st_size > 1000
 
 
 def test_cvae_study_runs_its_grid(tmp_path):

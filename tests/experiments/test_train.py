@@ -147,7 +147,7 @@ def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
 
 
 @pytest.mark.parametrize(
-    "task, touch", [("hand_reach", "none"), ("hand_block_rotate_z", "boolean")]
+    "task, touch", [("hand_reach", "boolean"), ("hand_block_rotate_z", "none")]
 )
 def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     # A tiny wall-clock budget stops the run after its first epoch (of 3).

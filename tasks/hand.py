@@ -110,6 +110,7 @@ class _HandTaskBase(GoalTask):
         frame = self._arena.attach(self._hand)
         frame.pos, frame.euler = list(MOUNT_POS), list(MOUNT_EULER)
         self._relative_control = bool(relative_control)
+        self._layout = None  # resolved in after_compile
         self._init_goal_task(
             episode_length=episode_length,
             control_timestep=control_timestep,
@@ -259,7 +260,6 @@ class HandManipulateTask(_HandTaskBase):
         self._goal_spec = GoalSpec(
             61 + self.touch_dim, 7, ACTION_DIM, self.episode_length, reward_fn, success_fn
         )
-        self._layout = None
 
     @property
     def prop(self):
@@ -362,7 +362,6 @@ class HandReachTask(_HandTaskBase):
         self._goal_spec = GoalSpec(
             63 + self.touch_dim, 15, ACTION_DIM, self.episode_length, reward_fn, success_fn
         )
-        self._layout = None
         self._initial_tips = None
         self._palm = None
 

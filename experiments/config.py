@@ -2,6 +2,7 @@
 
 import dataclasses
 import pathlib
+from collections.abc import Mapping
 from typing import Literal
 
 from agents.ddpg_her.config import DDPGConfig
@@ -36,6 +37,12 @@ class TrainConfig:
     """Reward of the task."""
     touch_sensors: Literal["none", "boolean", "continuous"] = "none"
     """Hand tasks: append the 18 touch readings to the observation."""
+    goal_offset: tuple[float, float, float] | None = None
+    """Fetch tasks, a goal setting: centre of the goal region relative to the gripper's start
+    (m). None keeps the task's own (0; slide: 0.4 m along x)."""
+    goal_range: float | None = None
+    """Fetch tasks, a goal setting: half-width of the goal region (m). None keeps the task's
+    own (0.15; slide: 0.3)."""
     max_env_steps: int | None = None
     """Stop after the epoch in which this many training environment steps are reached."""
     max_minutes: float | None = None
@@ -64,7 +71,7 @@ class TrainConfig:
     @property
     def env_kwargs(self) -> dict:
         """Task options of the training and evaluation environments."""
-        return env_kwargs(self.reward_type, self.touch_sensors)
+        return env_kwargs(vars(self))
 
     @property
     def run_dir(self) -> pathlib.Path:
@@ -88,6 +95,11 @@ class TrainConfig:
             raise ValueError("choose one of --overwrite and --resume")
         if self.touch_sensors != "none" and self.task not in tasks.names_by_tag("hand"):
             raise ValueError(f"touch_sensors needs a hand task, got {self.task!r}")
+        goal_setting = self.goal_offset is not None or self.goal_range is not None
+        if goal_setting and self.task not in tasks.names_by_tag("fetch"):
+            raise ValueError(f"goal_offset / goal_range need a Fetch task, got {self.task!r}")
+        if self.goal_range is not None and not self.goal_range > 0:
+            raise ValueError(f"goal_range must be positive, got {self.goal_range}")
         if self.max_minutes is not None and not self.max_minutes > 0:
             raise ValueError(f"max_minutes must be positive, got {self.max_minutes}")
         if self.max_env_steps is not None and self.max_env_steps < 1:
@@ -96,11 +108,30 @@ class TrainConfig:
         return self
 
 
-def env_kwargs(reward_type: str = "sparse", touch_sensors: str = "none") -> dict:
-    """`tasks.load` keyword arguments of a run's settings."""
-    kwargs = {"reward_type": reward_type}
-    if touch_sensors != "none":
-        kwargs["touch_sensors"] = touch_sensors
+# Task settings of a run, with the values of runs saved before the setting existed.
+TASK_SETTINGS = {
+    "reward_type": "sparse",
+    "touch_sensors": "none",
+    "goal_offset": None,
+    "goal_range": None,
+}
+
+
+def env_kwargs(settings: Mapping) -> dict:
+    """`tasks.load` keyword arguments of a run's task settings.
+
+    Args:
+        settings: a TrainConfig's fields or a saved run's config dict; keys it lacks take the
+            values in `TASK_SETTINGS`.
+    """
+    settings = {**TASK_SETTINGS, **{k: settings[k] for k in TASK_SETTINGS if k in settings}}
+    kwargs = {"reward_type": settings["reward_type"]}
+    if settings["touch_sensors"] != "none":
+        kwargs["touch_sensors"] = settings["touch_sensors"]
+    if settings["goal_offset"] is not None:
+        kwargs["target_offset"] = tuple(float(x) for x in settings["goal_offset"])
+    if settings["goal_range"] is not None:
+        kwargs["target_range"] = float(settings["goal_range"])
     return kwargs
 
 

@@ -56,6 +56,13 @@ class CVAEStudyConfig:
     """Start every guided variant from this run's CVAE (transfer from other goal settings)."""
     freeze_cvae: bool = False
     """Keep a carried-over CVAE fixed."""
+    goal_offset: tuple[float, float, float] | None = None
+    """Goal setting of every run (Fetch tasks; see `experiments.train --goal-offset`)."""
+    goal_range: float | None = None
+    """Goal setting of every run (Fetch tasks; see `experiments.train --goal-range`)."""
+    tag: str | None = None
+    """Suffix of the experiment names (`cvae_<variant>[_transfer[_frozen]][_<tag>]`), e.g. the
+    goal setting's name, so that the grids of several settings live side by side."""
     run_root: pathlib.Path = pathlib.Path("runs")
     """Root of the runs."""
     report_only: bool = False
@@ -74,7 +81,11 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         init_from=study.cvae_from if variant != "vanilla" else None,
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
     )
-    suffix = "_transfer" if study.cvae_from and variant != "vanilla" else ""
+    suffix = ""
+    if study.cvae_from and variant != "vanilla":
+        suffix = "_transfer_frozen" if study.freeze_cvae else "_transfer"
+    if study.tag:
+        suffix += f"_{study.tag}"
     return TrainConfig(
         task=study.task,
         seed=seed,
@@ -84,6 +95,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         num_envs=study.num_envs,
         eval_episodes=study.eval_episodes,
         stop_at_success=study.stop_at_success,
+        goal_offset=study.goal_offset,
+        goal_range=study.goal_range,
         video=False,
         agent=DDPGConfig(batch_size=study.batch_size, cvae=cvae),
     )

@@ -55,9 +55,8 @@ def main(config: EvaluateConfig) -> dict:
             episodes=config.video_episodes,
             seed=config.seed,
         )
-        touch = payload["config"].get("touch_sensors", "none")
         frames, successes = render.render_episodes(
-            render_config, agent.policy_fn(policy_params(state)), env_kwargs(touch_sensors=touch)
+            render_config, agent.policy_fn(policy_params(state)), env_kwargs(payload["config"])
         )
         render.write_video(config.video, frames)
         result["video"], result["video_success"] = str(config.video), successes

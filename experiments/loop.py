@@ -19,7 +19,7 @@ from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import PolicyParams, TrainingState, make_learner, policy_params
 from agents.types import Episodes
 from experiments import io
-from experiments.config import TrainConfig, env_kwargs, to_dict
+from experiments.config import TASK_SETTINGS, TrainConfig, env_kwargs, to_dict
 from tasks.batched import BatchedGoalEnv
 from tasks.common.goals import GoalSpec
 
@@ -45,7 +45,7 @@ class Agent:
                 noise_eps, random_eps = config.noise_eps, config.random_eps
                 if cvae_config.variance_exploration:
                     sample_key, key = jax.random.split(key)
-                    condition = self.learner.preprocess(params, observation, goal)
+                    condition = self.learner.cvae_condition(params, observation, goal)
                     samples = self.learner.cvae.sample(
                         params.cvae_params, condition, sample_key, cvae_config.exploration_samples
                     )
@@ -188,16 +188,9 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     if resuming:
         payload = io.load_checkpoint(run_dir / "checkpoints" / "latest.pkl")
         saved_config = payload.get("config", {})
-        saved_config.setdefault("touch_sensors", "none")  # runs from before the option
-        keys = (
-            "task",
-            "num_envs",
-            "eval_episodes",
-            "agent",
-            "reward_type",
-            "touch_sensors",
-            "seed",
-        )
+        for key, value in TASK_SETTINGS.items():
+            saved_config.setdefault(key, value)  # runs from before the setting
+        keys = ("task", "num_envs", "eval_episodes", "agent", "seed", *TASK_SETTINGS)
         for key in keys:
             if saved_config.get(key) != config_dict.get(key):
                 raise io.CheckpointError(
@@ -306,7 +299,11 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
 
 
 def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
-    """Replaces the run's CVAE with one saved by another run (`cvae.pkl` or its run dir)."""
+    """Replaces the run's CVAE with one saved by another run (`cvae.pkl` or its run dir).
+
+    The CVAE keeps the normaliser statistics of the run that trained it: its conditions are
+    built with them (the new run's own statistics start afresh and describe other data).
+    """
     from agents.cvae.learning import load_cvae
 
     if agent.learner.cvae is None:
@@ -314,8 +311,11 @@ def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
     path = pathlib.Path(path)
     if path.is_dir():
         path = path / "checkpoints" / "cvae.pkl"
-    cvae_state, _ = load_cvae(path, agent.learner.cvae)
-    return state._replace(cvae_state=cvae_state)
+    cvae_state, normalizer = load_cvae(path, agent.learner.cvae)
+    if normalizer is None:
+        raise ValueError(f"CVAE {path} was saved without its normaliser statistics")
+    stats = io.restore_like(state.cvae_stats, normalizer, f"normaliser statistics of {path}")
+    return state._replace(cvae_state=cvae_state, cvae_stats=stats)
 
 
 def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
@@ -326,7 +326,9 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
     if agent.learner.cvae is not None:
         from agents.cvae.learning import save_cvae
 
-        normalizer = (state.observation_stats, state.goal_stats)
+        normalizer = state.cvae_stats
+        if normalizer is None:
+            normalizer = (state.observation_stats, state.goal_stats)
         path = save_cvae(
             config.run_dir / "checkpoints" / "cvae.pkl",
             state.cvae_state,
@@ -361,7 +363,7 @@ def evaluate_policy(
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})
     agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))
-    options = env_kwargs(touch_sensors=saved_config.get("touch_sensors", "none"))
+    options = env_kwargs(saved_config)
     env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
     agent = Agent(agent_config, env.goal_spec)
     state = agent.learner.init(jax.random.PRNGKey(0))

@@ -41,6 +41,9 @@ class TrainingState(NamedTuple):
     steps: jax.Array
     cvae_state: CVAEState | None = None
     kl_log_alpha: jax.Array | None = None
+    # A carried-over CVAE keeps the normaliser statistics it was trained with (observation,
+    # goal); None: its conditions use the run's own statistics.
+    cvae_stats: tuple | None = None
 
 
 class PolicyParams(NamedTuple):
@@ -51,6 +54,7 @@ class PolicyParams(NamedTuple):
     goal_stats: normalization.RunningStatistics
     cvae_params: dict | None = None
     cvae_variance_mean: jax.Array | None = None
+    cvae_stats: tuple | None = None
 
 
 @dataclasses.dataclass(frozen=True)
@@ -60,6 +64,7 @@ class Learner:
     Attributes:
         init: `key -> TrainingState`.
         preprocess: `(params, observation [B, O], goal [B, G]) -> inputs [B, O + G]`.
+        cvae_condition: as `preprocess`, with the CVAE's own statistics where it has them.
         policy: `(PolicyParams, observation [B, O], goal [B, G]) -> action [B, A]`.
         sgd_step: `(state, Transitions) -> (state, metrics)`.
         train_cycle: `(state, ReplayState) -> (state, metrics)`.
@@ -69,6 +74,7 @@ class Learner:
 
     init: Callable
     preprocess: Callable
+    cvae_condition: Callable
     policy: Callable
     sgd_step: Callable
     train_cycle: Callable
@@ -87,6 +93,7 @@ def policy_params(state: TrainingState) -> PolicyParams:
         state.goal_stats,
         None if cvae is None else cvae.params,
         None if cvae is None else cvae.variance_mean,
+        state.cvae_stats,
     )
 
 
@@ -116,18 +123,23 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
     actor_optimizer = optax.adam(config.actor_learning_rate)
     critic_optimizer = optax.adam(config.critic_learning_rate)
 
-    def preprocess(params, observation, goal):
-        clip = config.clip_obs
+    def normalise(observation_stats, goal_stats, observation, goal):
+        clip, eps = config.clip_obs, config.norm_eps
         observation = normalization.normalize(
-            params.observation_stats,
-            jnp.clip(observation, -clip, clip),
-            config.norm_eps,
-            config.norm_clip,
+            observation_stats, jnp.clip(observation, -clip, clip), eps, config.norm_clip
         )
         goal = normalization.normalize(
-            params.goal_stats, jnp.clip(goal, -clip, clip), config.norm_eps, config.norm_clip
+            goal_stats, jnp.clip(goal, -clip, clip), eps, config.norm_clip
         )
         return jnp.concatenate([observation, goal], axis=-1)
+
+    def preprocess(params, observation, goal):
+        return normalise(params.observation_stats, params.goal_stats, observation, goal)
+
+    def cvae_condition(params, observation, goal):
+        if params.cvae_stats is None:
+            return preprocess(params, observation, goal)
+        return normalise(*params.cvae_stats, observation, goal)
 
     def policy(params: PolicyParams, observation, goal):
         return networks.actor_apply(params.actor_params, preprocess(params, observation, goal))
@@ -154,6 +166,14 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             kl_log_alpha=(
                 jnp.log(jnp.asarray(max(cvae_config.kl_weight, 1e-8), jnp.float32))
                 if use_kl
+                else None
+            ),
+            cvae_stats=(
+                (
+                    normalization.init_statistics(goal_spec.observation_dim),
+                    normalization.init_statistics(goal_spec.goal_dim),
+                )
+                if cvae is not None and cvae_config.init_from
                 else None
             ),
         )
@@ -185,7 +205,11 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             q = networks.critic_apply(critic_params, inputs, batch.action)
             return losses.critic_loss(q, target), q
 
-        condition = jax.lax.stop_gradient(inputs)
+        condition = jax.lax.stop_gradient(
+            inputs
+            if state.cvae_stats is None
+            else cvae_condition(state, batch.observation, batch.goal)
+        )
         alpha = kl_weight(config, state) if use_kl else 0.0
 
         def actor_loss_fn(actor_params):
@@ -308,6 +332,7 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
     return Learner(
         init=init,
         preprocess=preprocess,
+        cvae_condition=cvae_condition,
         policy=policy,
         sgd_step=sgd_step,
         train_cycle=train_cycle,

@@ -248,13 +248,58 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     assert (config.run_dir / "checkpoints" / "cvae.pkl").exists()
     if name != "cvae_only":
         return
-    # The CVAE is saved alone and a new run can start from it, frozen.
-    frozen = dataclasses.replace(cvae, frozen=True, init_from=str(config.run_dir))
+    # The CVAE is saved alone and a new run in another goal setting can start from it,
+    # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
+    frozen = dataclasses.replace(
+        cvae, frozen=True, init_from=str(config.run_dir), variance_exploration=True
+    )
     follow = dataclasses.replace(
-        config, experiment="follow", agent=dataclasses.replace(agent, cvae=frozen)
+        config,
+        experiment="follow",
+        goal_range=0.05,
+        agent=dataclasses.replace(agent, cvae=frozen),
     )
     train(follow, progress=False)
-    before = load_cvae(config.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4))[0]
-    after = load_cvae(follow.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4))[0]
+    train(dataclasses.replace(follow, epochs=2, resume=True), progress=False)
+    before, source_stats = load_cvae(
+        config.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4)
+    )
+    after, kept_stats = load_cvae(
+        follow.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4)
+    )
     for a, b in zip(jax.tree.leaves(before.params), jax.tree.leaves(after.params)):
         np.testing.assert_array_equal(a, b)
+    for a, b in zip(jax.tree.leaves(source_stats), jax.tree.leaves(kept_stats)):
+        np.testing.assert_array_equal(a, b)
+    own_stats = io.load_checkpoint(follow.run_dir / "checkpoints" / "latest.pkl")["state"]
+    assert not np.allclose(own_stats.goal_stats.total, source_stats[1].total)
+
+
+def test_a_carried_over_cvae_builds_its_conditions_with_its_own_statistics():
+    from agents.ddpg_her.config import DDPGConfig
+    from agents.ddpg_her.learning import make_learner, policy_params
+    from agents.normalization import init_statistics, update
+    from tasks.common.goals import GoalSpec
+
+    spec = GoalSpec(5, 3, 2, 10, *position_goal_fns(0.05, "sparse"))
+    plain = make_learner(DDPGConfig(cvae=CVAEConfig(enabled=True)), spec)
+    assert plain.init(jax.random.PRNGKey(0)).cvae_stats is None
+    config = DDPGConfig(cvae=CVAEConfig(enabled=True, init_from="elsewhere"))
+    learner = make_learner(config, spec)
+    state = learner.init(jax.random.PRNGKey(0))
+    rng = np.random.default_rng(0)
+    observation = jnp.asarray(rng.normal(size=(6, 5)), jnp.float32)
+    goal = jnp.asarray(rng.normal(size=(6, 3)), jnp.float32)
+    shifted = (
+        update(init_statistics(5), observation + 3.0),
+        update(init_statistics(3), goal - 2.0),
+    )
+    state = state._replace(cvae_stats=shifted)
+    params = policy_params(state)
+    condition = learner.cvae_condition(params, observation, goal)
+    own = learner.preprocess(params, observation, goal)
+    assert not np.allclose(condition, own)
+    expected = learner.preprocess(
+        params._replace(observation_stats=shifted[0], goal_stats=shifted[1]), observation, goal
+    )
+    np.testing.assert_allclose(condition, expected)

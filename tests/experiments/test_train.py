@@ -139,11 +139,26 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
         (dict(overwrite=True, resume=True), "overwrite"),
         (dict(touch_sensors="boolean"), "needs a hand task"),
         (dict(max_minutes=0.0), "max_minutes"),
+        (dict(task="hand_reach", goal_range=0.1), "need a Fetch task"),
+        (dict(goal_range=0.0), "goal_range"),
     ],
 )
 def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
     with pytest.raises(ValueError, match=match):
         train(_config(tmp_path, **overrides), progress=False)
+
+
+def test_a_goal_setting_moves_and_shrinks_the_goal_region():
+    import tasks
+    from tasks.adapter import GoalEnv
+
+    config = TrainConfig(task="fetch_push", goal_offset=(0.05, -0.1, 0.0), goal_range=0.03)
+    env = GoalEnv(tasks.load("fetch_push", seed=0, **config.env_kwargs))
+    grip = env.task.initial_gripper_xpos
+    goals = np.stack([env.reset().observation.desired_goal for _ in range(100)])
+    offsets = goals[:, :2] - grip[:2]
+    assert np.all(np.abs(offsets - [0.05, -0.1]) <= 0.03 + 1e-5)
+    assert np.ptp(offsets, axis=0).min() > 0.04  # the region is sampled, not one point
 
 
 @pytest.mark.parametrize(
@@ -213,3 +228,26 @@ def test_cvae_study_runs_its_grid(tmp_path):
     rows = table.split("\n\n", 1)[1]
     assert cvae_study.main(report).split("\n\n", 1)[1] == rows
     assert not (tmp_path / "fetch_reach" / "cvae_kl").exists()
+
+
+def test_cvae_study_names_transfer_and_goal_setting_runs():
+    from experiments import cvae_study
+
+    study = cvae_study.CVAEStudyConfig(
+        task="fetch_push",
+        cvae_from="runs/fetch_push/cvae_variance/seed_0",
+        freeze_cvae=True,
+        goal_offset=(0.0, 0.1, 0.0),
+        goal_range=0.05,
+        tag="left",
+    )
+    guided = cvae_study.variant_config(study, "kl", 1)
+    assert guided.experiment == "cvae_kl_transfer_frozen_left"
+    assert guided.agent.cvae.frozen and guided.agent.cvae.init_from == study.cvae_from
+    assert guided.env_kwargs["target_offset"] == (0.0, 0.1, 0.0)
+    assert guided.env_kwargs["target_range"] == 0.05
+    vanilla = cvae_study.variant_config(study, "vanilla", 1)
+    assert vanilla.experiment == "cvae_vanilla_left" and not vanilla.agent.cvae.enabled
+    assert vanilla.env_kwargs == guided.env_kwargs
+    plain = cvae_study.variant_config(cvae_study.CVAEStudyConfig(), "kl", 0)
+    assert plain.experiment == "cvae_kl" and plain.env_kwargs == {"reward_type": "sparse"}

@@ -1,20 +1,29 @@
 """Learner throughput: SGD steps per second beside the floor from FLOPs and matmul rate.
 
     python -m experiments.learner_throughput
+    python -m experiments.learner_throughput --batch-sizes 1024 --variants vanilla variance kl
 
 The floor is (measured float32 matrix-multiply rate) / (FLOPs of one SGD step, from XLA's cost
 analysis of the compiled step): the most SGD steps per second the network's arithmetic allows.
+
+Variants (`--variants`): `vanilla` DDPG + HER; `variance` adds the CVAE's training step and the
+running mean of its sampled-action variance (what variance-scaled exploration adds to the
+learner); `kl` adds the CVAE's training step and the moment-matched KL term with 8 CVAE samples
+(the CVAE study's setting); `kl_mc` the Monte-Carlo KL with 8 samples of pi~ and the IWAE
+estimate (K = 8) of log p(a | s, g).
 """
 
 import dataclasses
 import statistics
 import time
+from typing import Literal
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import tyro
 
+from agents.cvae.config import CVAEConfig
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.types import Episodes
@@ -32,6 +41,20 @@ class LearnerThroughputConfig:
     """Timed training cycles (of n_batches SGD steps) per batch size; the median is reported."""
     matmul_size: int = 1024
     """Side of the square float32 matrices of the matmul-rate measurement."""
+    variants: tuple[Literal["vanilla", "variance", "kl", "kl_mc"], ...] = ("vanilla",)
+    """Learners to measure (see the module docstring)."""
+    cvae_batch_size: int | None = None
+    """`agent.cvae.batch_size` of the CVAE variants (None: the whole batch)."""
+
+
+VARIANTS = {
+    "vanilla": CVAEConfig(),
+    "variance": CVAEConfig(enabled=True, variance_exploration=True),
+    "kl": CVAEConfig(enabled=True, kl_weight=0.05, kl_samples=8),
+    "kl_mc": CVAEConfig(
+        enabled=True, kl_weight=0.05, kl_estimator="monte_carlo", kl_samples=8, iwae_samples=8
+    ),
+}
 
 
 def matmul_rate(size: int, repeats: int = 10) -> float:
@@ -52,9 +75,14 @@ def _fetch_push_spec() -> GoalSpec:
     return GoalSpec(25, 3, 4, 50, reward_fn, success_fn)
 
 
-def measure(batch_size: int, cycles: int) -> dict:
+def measure(
+    batch_size: int, cycles: int, variant: str = "vanilla", cvae_batch_size: int | None = None
+) -> dict:
     spec = _fetch_push_spec()
-    config = DDPGConfig(batch_size=batch_size)
+    cvae = VARIANTS[variant]
+    if cvae.enabled:
+        cvae = dataclasses.replace(cvae, batch_size=cvae_batch_size)
+    config = DDPGConfig(batch_size=batch_size, cvae=cvae)
     agent = Agent(config, spec)
     state = agent.learner.init(jax.random.PRNGKey(0))
     rng = np.random.default_rng(0)
@@ -78,6 +106,7 @@ def measure(batch_size: int, cycles: int) -> dict:
         jax.block_until_ready(state)
         times.append(time.perf_counter() - start)
     return {
+        "variant": variant,
         "batch_size": batch_size,
         "sgd_steps_per_second": config.n_batches / statistics.median(times),
         "flops_per_step": float(flops),
@@ -101,20 +130,23 @@ def _transitions(agent, replay, batch_size):
 def main(config: LearnerThroughputConfig) -> list[dict]:
     rate = matmul_rate(config.matmul_size)
     print(f"float32 matmul ({config.matmul_size}^2): {rate / 1e9:.1f} GFLOP/s")
-    print("| batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor |")
-    print("|---|---|---|---|---|")
+    if config.cvae_batch_size is not None:
+        print(f"CVAE rows per SGD step: {config.cvae_batch_size}")
+    print("| learner | batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor |")
+    print("|---|---|---|---|---|---|")
     rows = []
-    for batch_size in config.batch_sizes:
-        row = measure(batch_size, config.cycles)
-        floor = rate / row["flops_per_step"]
-        row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
-        rows.append(row)
-        print(
-            f"| {batch_size} | {row['sgd_steps_per_second']:.0f} | "
-            f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
-            f"{row['sgd_steps_per_second'] / floor:.2f} |",
-            flush=True,
-        )
+    for variant in config.variants:
+        for batch_size in config.batch_sizes:
+            row = measure(batch_size, config.cycles, variant, config.cvae_batch_size)
+            floor = rate / row["flops_per_step"]
+            row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
+            rows.append(row)
+            print(
+                f"| {variant} | {batch_size} | {row['sgd_steps_per_second']:.0f} | "
+                f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
+                f"{row['sgd_steps_per_second'] / floor:.2f} |",
+                flush=True,
+            )
     return rows
 
 

@@ -16,6 +16,10 @@ class CVAEConfig:
     """Hidden widths of the encoder, prior and decoder MLPs."""
     learning_rate: float = 1e-3
     """Adam learning rate of the CVAE."""
+    batch_size: int | None = None
+    """Rows of each SGD batch that the CVAE trains on and the KL term is estimated on (the
+    first rows of the random HER batch, so a random subset); None: the whole batch. Cuts the
+    CVAE's share of the learner's FLOPs in proportion."""
     beta: float = 1.0
     """Weight of KL(q(z | a, s, g) || p(z | s, g)) in the ELBO."""
     objective: Literal["elbo", "iwae"] = "elbo"
@@ -78,6 +82,12 @@ class CVAEConfig:
         if not 0 < low <= high:
             raise ValueError(
                 f"agent.cvae.noise_scale_range must be 0 < low <= high, got {low, high}"
+            )
+        if self.batch_size is not None and not (
+            int(self.batch_size) == self.batch_size and self.batch_size > 0
+        ):
+            raise ValueError(
+                f"agent.cvae.batch_size must be a positive integer, got {self.batch_size}"
             )
         if self.latent_dim is not None and self.latent_dim < 1:
             raise ValueError(f"agent.cvae.latent_dim must be positive, got {self.latent_dim}")

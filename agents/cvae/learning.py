@@ -93,27 +93,31 @@ def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
 
     def train_step(state: CVAEState, condition, action, weights, key):
         loss_key, sample_key = jax.random.split(key)
-        (value, metrics), grads = jax.value_and_grad(loss, has_aux=True)(
-            state.params, condition, action, weights, loss_key
-        )
-        updates, opt_state = optimizer.update(grads, state.opt_state)
-        params = optax.apply_updates(state.params, updates)
-        # Running mean of the per-dimension variance of sampled actions (noise scale's unit).
-        # A subset of the batch is plenty for a running mean and keeps the step cheap.
-        subset = condition[:VARIANCE_SUBSET]
-        samples = sample(params, subset, sample_key, config.exploration_samples)
-        variance = jnp.mean(jnp.var(samples, axis=0), axis=0)
-        variance_mean = 0.99 * state.variance_mean + 0.01 * variance
         if config.frozen:
+            # A carried-over CVAE stays as it came: its loss on this run's data is measured only.
+            value, metrics = loss(state.params, condition, action, weights, loss_key)
             params, opt_state = state.params, state.opt_state
-        new_state = CVAEState(params, opt_state, variance_mean, state.steps + 1)
+        else:
+            (value, metrics), grads = jax.value_and_grad(loss, has_aux=True)(
+                state.params, condition, action, weights, loss_key
+            )
+            updates, opt_state = optimizer.update(grads, state.opt_state)
+            params = optax.apply_updates(state.params, updates)
         metrics = {
             "cvae/loss": value,
             "cvae/data_fraction": jnp.mean((weights > 0).astype(jnp.float32)),
-            "cvae/action_variance": jnp.mean(variance),
             **metrics,
         }
-        return new_state, metrics
+        variance_mean = state.variance_mean
+        if config.variance_exploration:
+            # Running mean of the per-dimension variance of sampled actions (the noise scale's
+            # unit). A subset of the batch is plenty for a running mean and keeps the step cheap.
+            subset = condition[:VARIANCE_SUBSET]
+            samples = sample(params, subset, sample_key, config.exploration_samples)
+            variance = jnp.mean(jnp.var(samples, axis=0), axis=0)
+            variance_mean = 0.99 * state.variance_mean + 0.01 * variance
+            metrics["cvae/action_variance"] = jnp.mean(variance)
+        return CVAEState(params, opt_state, variance_mean, state.steps + 1), metrics
 
     return CVAE(init, loss, train_step, sample, log_prob, config, condition_dim, action_dim)
 

@@ -77,6 +77,11 @@ class DDPGConfig:
         for name in ("batch_size", "n_batches", "buffer_size", "replay_k"):
             if int(getattr(self, name)) != getattr(self, name):
                 raise ValueError(f"agent.{name} must be an integer, got {getattr(self, name)}")
+        if self.cvae.batch_size is not None and self.cvae.batch_size > self.batch_size:
+            raise ValueError(
+                f"agent.cvae.batch_size ({self.cvae.batch_size}) exceeds agent.batch_size "
+                f"({self.batch_size})"
+            )
         if not 0.0 <= self.polyak <= 1.0:
             raise ValueError(f"agent.polyak must be in [0, 1], got {self.polyak}")
         if self.gamma is not None and not 0.0 <= self.gamma < 1.0:

@@ -205,10 +205,12 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             q = networks.critic_apply(critic_params, inputs, batch.action)
             return losses.critic_loss(q, target), q
 
+        # The CVAE's rows: the first `cvae.batch_size` of the random batch (all by default).
+        rows = slice(None, cvae_config.batch_size)
         condition = jax.lax.stop_gradient(
-            inputs
+            inputs[rows]
             if state.cvae_stats is None
-            else cvae_condition(state, batch.observation, batch.goal)
+            else cvae_condition(state, batch.observation[rows], batch.goal[rows])
         )
         alpha = kl_weight(config, state) if use_kl else 0.0
 
@@ -222,7 +224,7 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
             kl = jnp.zeros(())
             if use_kl:
-                kl = jnp.mean(kl_term(state.cvae_state.params, condition, action, kl_key))
+                kl = jnp.mean(kl_term(state.cvae_state.params, condition, action[rows], kl_key))
                 loss = loss + alpha * kl
             return loss, (q_policy / action.shape[0], kl)
 
@@ -255,7 +257,7 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
         if cvae is not None:
             weights = jnp.ones_like(batch.reward) if cvae_weights is None else cvae_weights
             cvae_state, cvae_metrics = cvae.train_step(
-                state.cvae_state, condition, batch.action, weights, cvae_key
+                state.cvae_state, condition, batch.action[rows], weights[rows], cvae_key
             )
             state = state._replace(cvae_state=cvae_state)
             metrics.update(cvae_metrics)

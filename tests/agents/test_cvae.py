@@ -132,7 +132,8 @@ def test_variance_scaled_noise_is_larger_where_the_data_is_spread():
         spread = np.where(condition > 0, 0.4, 0.02)
         return condition, (spread * rng.normal(size=(size, 1))).astype(np.float32)
 
-    cvae, state = _train(TOY, heteroscedastic, 1500)
+    cvae, state = _train(dataclasses.replace(TOY, variance_exploration=True), heteroscedastic, 1500)
+    assert not np.allclose(state.variance_mean, 0.1)  # the running mean has moved
     conditions = jnp.array([[-0.5], [0.5]] * 16, jnp.float32)
     samples = cvae.sample(state.params, conditions, jax.random.PRNGKey(0), 64)
     scale = np.asarray(acting.variance_noise_scale(samples, state.variance_mean, (0.25, 2.0)))
@@ -201,6 +202,12 @@ def test_bad_cvae_configs():
         CVAEConfig(enabled=True, noise_scale_range=(2.0, 1.0)).validate()
     with pytest.raises(ValueError, match="kl_target"):
         CVAEConfig(enabled=True, kl_target=1.0).validate()
+    with pytest.raises(ValueError, match="cvae.batch_size"):
+        CVAEConfig(enabled=True, batch_size=0).validate()
+    from agents.ddpg_her.config import DDPGConfig
+
+    with pytest.raises(ValueError, match="exceeds agent.batch_size"):
+        DDPGConfig(batch_size=32, cvae=CVAEConfig(enabled=True, batch_size=64)).validate()
 
 
 GUIDED = {

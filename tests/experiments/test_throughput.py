@@ -20,3 +20,19 @@ def test_throughput_smoke(tmp_path):
     assert results["single"][0]["composer"] > 0
     assert results["batched"][0]["batch_floor"] > 0
     assert json.loads((tmp_path / "t.json").read_text())["batched"][0]["num_envs"] == 2
+
+
+def test_learner_flops_count_the_cvae_and_shrink_with_its_batch():
+    from experiments import learner_throughput
+
+    flops = {
+        (variant, rows): learner_throughput.measure(256, 1, variant, rows)["flops_per_step"]
+        for variant, rows in [("vanilla", None), ("variance", None), ("kl", None), ("kl", 64)]
+    }
+    assert flops["vanilla", None] < flops["variance", None] < flops["kl", None]
+    # The CVAE's training and the KL term scale with the CVAE's rows: a quarter of the batch,
+    # about a quarter of their FLOPs.
+    share = (flops["kl", 64] - flops["vanilla", None]) / (
+        flops["kl", None] - flops["vanilla", None]
+    )
+    assert 0.15 < share < 0.35

@@ -38,7 +38,8 @@ class LearnerThroughputConfig:
     batch_sizes: tuple[int, ...] = (256, 1024)
     """Batch sizes to measure."""
     cycles: int = 5
-    """Timed training cycles (of n_batches SGD steps) per batch size; the median is reported."""
+    """Timed training cycles (of n_batches SGD steps) per batch size; the median is reported
+    (at least 1)."""
     matmul_size: int = 1024
     """Side of the square float32 matrices of the matmul-rate measurement."""
     variants: tuple[Literal["vanilla", "variance", "kl", "kl_mc"], ...] = ("vanilla",)
@@ -97,6 +98,9 @@ def measure(
     batch = jax.tree.map(lambda x: x[:batch_size], _transitions(agent, replay, batch_size))
     flops = jax.jit(agent.learner.sgd_step).lower(state, batch).compile().cost_analysis()
     flops = flops[0]["flops"] if isinstance(flops, list) else flops["flops"]
+    row = {"variant": variant, "batch_size": batch_size, "flops_per_step": float(flops)}
+    if cycles < 1:  # the FLOP count only
+        return row
     state, _ = agent.train_cycle(state, replay)
     jax.block_until_ready(state)
     times = []
@@ -105,12 +109,7 @@ def measure(
         state, _ = agent.train_cycle(state, replay)
         jax.block_until_ready(state)
         times.append(time.perf_counter() - start)
-    return {
-        "variant": variant,
-        "batch_size": batch_size,
-        "sgd_steps_per_second": config.n_batches / statistics.median(times),
-        "flops_per_step": float(flops),
-    }
+    return {**row, "sgd_steps_per_second": config.n_batches / statistics.median(times)}
 
 
 def _transitions(agent, replay, batch_size):
@@ -128,6 +127,8 @@ def _transitions(agent, replay, batch_size):
 
 
 def main(config: LearnerThroughputConfig) -> list[dict]:
+    if config.cycles < 1:
+        raise ValueError(f"cycles must be at least 1, got {config.cycles}")
     rate = matmul_rate(config.matmul_size)
     print(f"float32 matmul ({config.matmul_size}^2): {rate / 1e9:.1f} GFLOP/s")
     if config.cvae_batch_size is not None:

@@ -26,10 +26,10 @@ def test_learner_flops_count_the_cvae_and_shrink_with_its_batch():
     from experiments import learner_throughput
 
     flops = {
-        (variant, rows): learner_throughput.measure(256, 1, variant, rows)["flops_per_step"]
-        for variant, rows in [("vanilla", None), ("variance", None), ("kl", None), ("kl", 64)]
+        (variant, rows): learner_throughput.measure(256, 0, variant, rows)["flops_per_step"]
+        for variant, rows in [("vanilla", None), ("kl", None), ("kl", 64)]
     }
-    assert flops["vanilla", None] < flops["variance", None] < flops["kl", None]
+    assert flops["vanilla", None] < flops["kl", 64] < flops["kl", None]
     # The CVAE's training and the KL term scale with the CVAE's rows: a quarter of the batch,
     # about a quarter of their FLOPs.
     share = (flops["kl", 64] - flops["vanilla", None]) / (

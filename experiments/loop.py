@@ -187,16 +187,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     start_epoch, env_steps, elapsed, best_success = 0, 0, 0.0, -1.0
     if resuming:
         payload = io.load_checkpoint(run_dir / "checkpoints" / "latest.pkl")
-        saved_config = payload.get("config", {})
-        for key, value in TASK_SETTINGS.items():
-            saved_config.setdefault(key, value)  # runs from before the setting
-        keys = ("task", "num_envs", "eval_episodes", "agent", "seed", *TASK_SETTINGS)
-        for key in keys:
-            if saved_config.get(key) != config_dict.get(key):
-                raise io.CheckpointError(
-                    f"--resume: the checkpoint's {key!r} ({saved_config.get(key)}) differs from "
-                    f"this run's ({config_dict.get(key)})"
-                )
+        _check_resumable(payload.get("config", {}), config_dict)
         state = io.restore_like(state, payload["state"], "training state")
         replay = _restore_replay(replay, payload["replay"])
         act_key = jnp.asarray(payload["act_key"], jnp.uint32)
@@ -370,6 +361,39 @@ def evaluate_policy(
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
     _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False)
     return float(np.mean(success, dtype=np.float64)), (agent, state)
+
+
+def _check_resumable(saved_config: dict, config_dict: dict) -> None:
+    """Raises CheckpointError naming each setting of a resumed run that differs from its
+    checkpoint's. Settings added since the checkpoint was written count as their defaults."""
+    saved_config = {**TASK_SETTINGS, **saved_config}
+    if isinstance(saved_config.get("agent"), dict):
+        try:
+            saved_config["agent"] = to_dict(DDPGConfig(**_agent_kwargs(saved_config["agent"])))
+        except TypeError as error:
+            raise io.CheckpointError(
+                f"--resume: the checkpoint's agent settings are not this version's: {error}"
+            ) from None
+    keys = ("task", "num_envs", "eval_episodes", "agent", "seed", *TASK_SETTINGS)
+    differences = []
+    for key in keys:
+        differences += _differences(saved_config.get(key), config_dict.get(key), key)
+    if differences:
+        raise io.CheckpointError(
+            "--resume: this run's settings differ from its checkpoint's: " + "; ".join(differences)
+        )
+
+
+def _differences(saved, current, name: str) -> list[str]:
+    if isinstance(saved, dict) and isinstance(current, dict):
+        return [
+            line
+            for key in sorted(set(saved) | set(current))
+            for line in _differences(saved.get(key), current.get(key), f"{name}.{key}")
+        ]
+    if saved == current:
+        return []
+    return [f"{name} is {saved!r} in the checkpoint, {current!r} now"]
 
 
 def _agent_kwargs(saved: dict) -> dict:

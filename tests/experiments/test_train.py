@@ -113,6 +113,17 @@ def test_corrupt_and_mismatched_checkpoints(tmp_path):
     latest.write_bytes(data[: len(data) // 2])
     with pytest.raises(io.CheckpointError, match="corrupt"):
         train(dataclasses.replace(config, epochs=2, resume=True), progress=False)
+    latest.write_bytes(data)
+    # Resuming with other settings names them; a setting added since (absent from the
+    # checkpoint) counts as its default.
+    changed = dataclasses.replace(TINY_AGENT, polyak=0.5)
+    with pytest.raises(io.CheckpointError, match=r"agent.polyak is 0.95 in the checkpoint, 0.5"):
+        train(dataclasses.replace(config, epochs=2, resume=True, agent=changed), progress=False)
+    payload = io.load_checkpoint(latest)
+    del payload["config"]["agent"]["cvae"]["batch_size"], payload["config"]["goal_range"]
+    io.save_checkpoint(latest, payload)
+    train(dataclasses.replace(config, epochs=2, resume=True), progress=False)
+    assert len(io.read_metrics(config.run_dir)) == 2
     # A policy from another network size does not fit.
     bigger = dataclasses.replace(TINY_AGENT, hidden_sizes=(32, 32))
     other = _config(tmp_path / "other", epochs=1, agent=bigger, init_from=config.run_dir)

@@ -68,11 +68,13 @@ def test_iwae_bound_is_above_the_elbo_and_rises_with_k(bimodal_cvae):
 
     nets = make_cvae_networks(TOY.hidden_sizes, 2, 1)
     key = jax.random.PRNGKey(4)
-    log_likelihood, kl = losses.elbo_terms(state.params, nets, condition, action, key)
+    log_likelihood, kl = jax.jit(losses.elbo_terms, static_argnums=1)(
+        state.params, nets, condition, action, key
+    )
     elbo = float(jnp.mean(log_likelihood - kl))
+    bound = jax.jit(losses.iwae_log_prob, static_argnums=(1, 5))
     bounds = [
-        float(jnp.mean(losses.iwae_log_prob(state.params, nets, condition, action, key, k)))
-        for k in (1, 4, 32)
+        float(jnp.mean(bound(state.params, nets, condition, action, key, k))) for k in (1, 4, 32)
     ]
     assert abs(bounds[0] - elbo) < 0.05  # K = 1 is the ELBO (in expectation)
     assert bounds[1] > elbo and bounds[2] > bounds[1]
@@ -120,9 +122,9 @@ def test_kl_gradient_moves_the_policy_toward_the_cvae_mode():
                 )
             )
 
-        mean = jnp.zeros((32, 1))
+        mean, grad = jnp.zeros((32, 1)), jax.jit(jax.grad(kl))
         for _ in range(30):
-            mean = mean - 0.0005 * jax.grad(kl)(mean) * 32  # stable for a CVAE std near 0.05
+            mean = mean - 0.0005 * grad(mean) * 32  # stable for a CVAE std near 0.05
         assert 0.3 < float(mean.mean()) < 0.7, estimator
 
 

@@ -108,12 +108,12 @@ class TrainConfig:
         return self
 
 
-# Task settings of a run, with the values of runs saved before the setting existed.
+# A run's task settings and their TrainConfig defaults (also the values of runs saved before
+# a setting existed).
 TASK_SETTINGS = {
-    "reward_type": "sparse",
-    "touch_sensors": "none",
-    "goal_offset": None,
-    "goal_range": None,
+    field.name: field.default
+    for field in dataclasses.fields(TrainConfig)
+    if field.name in ("reward_type", "touch_sensors", "goal_offset", "goal_range")
 }
 
 

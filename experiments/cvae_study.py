@@ -48,6 +48,9 @@ class CVAEStudyConfig:
     """Stop a run at this evaluation success."""
     kl_weight: float = 0.05
     """alpha of the KL variants."""
+    kl_target: float | None = None
+    """Tune alpha of the KL variants toward this policy KL, in nats, starting from `kl_weight`
+    (`--agent.cvae.kl-target`); the runs are named `..._kltarget<X>`."""
     kl_estimator: Literal["moment", "monte_carlo"] = "moment"
     """KL estimator of the KL variants."""
     kl_samples: int = 8
@@ -61,8 +64,9 @@ class CVAEStudyConfig:
     goal_range: float | None = None
     """Goal setting of every run (Fetch tasks; see `experiments.train --goal-range`)."""
     tag: str | None = None
-    """Suffix of the experiment names (`cvae_<variant>[_transfer[_frozen]][_<tag>]`), e.g. the
-    goal setting's name, so that the grids of several settings live side by side."""
+    """Suffix of the experiment names
+    (`cvae_<variant>[_transfer[_frozen]][_kltarget<X>][_<tag>]`), e.g. the goal setting's name,
+    so that the grids of several settings live side by side."""
     run_root: pathlib.Path = pathlib.Path("runs")
     """Root of the runs."""
     report_only: bool = False
@@ -78,12 +82,15 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         kl_weight=study.kl_weight if variant in ("kl", "both") else 0.0,
         kl_estimator=study.kl_estimator,
         kl_samples=study.kl_samples,
+        kl_target=study.kl_target if variant in ("kl", "both") else None,
         init_from=study.cvae_from if variant != "vanilla" else None,
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
     )
     suffix = ""
     if study.cvae_from and variant != "vanilla":
         suffix = "_transfer_frozen" if study.freeze_cvae else "_transfer"
+    if study.kl_target is not None and variant in ("kl", "both"):
+        suffix += f"_kltarget{study.kl_target:g}"
     if study.tag:
         suffix += f"_{study.tag}"
     return TrainConfig(

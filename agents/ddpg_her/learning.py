@@ -7,6 +7,7 @@ Polyak update of the targets, as in baselines.
 """
 
 import dataclasses
+import math
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -95,6 +96,10 @@ def policy_params(state: TrainingState) -> PolicyParams:
         None if cvae is None else cvae.variance_mean,
         state.cvae_stats,
     )
+
+
+# Range of a tuned alpha (`cvae.kl_target`): 1e-4 to 100.
+KL_LOG_ALPHA_RANGE = (math.log(1e-4), math.log(100.0))
 
 
 def kl_weight(config: DDPGConfig, state: TrainingState):
@@ -264,10 +269,13 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
         if use_kl:
             metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
             if cvae_config.kl_target is not None:
-                # As SPiRL: raise alpha while the KL exceeds its target, lower it below.
+                # As SPiRL: raise alpha while the KL exceeds its target, lower it below. The
+                # clip keeps alpha finite where the target is below the KL's floor (the part of
+                # the KL that mu cannot remove: pi~'s fixed std against the prior's spread).
                 log_alpha = state.kl_log_alpha + config.actor_learning_rate * (
                     jax.lax.stop_gradient(kl) - cvae_config.kl_target
                 )
+                log_alpha = jnp.clip(log_alpha, *KL_LOG_ALPHA_RANGE)
                 state = state._replace(kl_log_alpha=log_alpha)
         return state, metrics
 

@@ -1,5 +1,7 @@
 """DDPG pieces: normaliser, losses with hand-computed values, Polyak, jit agreement."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -214,3 +216,31 @@ def test_checkpoint_round_trip_is_exact(tmp_path):
     for a, b in zip(jax.tree.leaves(state), jax.tree.leaves(restored)):
         np.testing.assert_array_equal(a, b)
         assert np.asarray(a).dtype == np.asarray(b).dtype
+
+
+@pytest.mark.parametrize("target, rises", [(0.0, True), (1e3, False)])
+def test_tuned_kl_weight_moves_toward_its_target_and_stays_in_range(target, rises):
+    from agents.cvae.config import CVAEConfig
+    from agents.ddpg_her.learning import KL_LOG_ALPHA_RANGE, kl_weight
+
+    cvae = CVAEConfig(
+        enabled=True, hidden_sizes=(16,), kl_weight=0.05, kl_samples=4, kl_target=target
+    )
+    config = dataclasses.replace(TINY, cvae=cvae, actor_learning_rate=1.0)
+    learner = make_learner(config, SPEC)
+    episodes = _episodes(np.random.default_rng(2))
+    replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
+    state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
+    start = float(kl_weight(config, state))
+    cycle = jax.jit(learner.train_cycle)
+    for _ in range(20):
+        state, metrics = cycle(state, replay)
+    alpha = float(kl_weight(config, state))
+    assert np.isclose(start, 0.05)
+    # The KL is positive, so a target of 0 raises alpha and a target of 1000 lowers it; with
+    # the (large) step size the clip of the range is reached and holds.
+    assert (alpha > start) if rises else (alpha < start)
+    low, high = np.exp(KL_LOG_ALPHA_RANGE)
+    assert low * 0.999 <= alpha <= high * 1.001
+    assert np.isclose(alpha, high if rises else low, rtol=1e-3)
+    assert np.isfinite(float(metrics["loss/actor"]))

@@ -262,3 +262,11 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     assert vanilla.env_kwargs == guided.env_kwargs
     plain = cvae_study.variant_config(cvae_study.CVAEStudyConfig(), "kl", 0)
     assert plain.experiment == "cvae_kl" and plain.env_kwargs == {"reward_type": "sparse"}
+    assert plain.agent.cvae.kl_target is None
+    tuned = dataclasses.replace(study, kl_target=3.0)
+    auto = cvae_study.variant_config(tuned, "kl", 1)
+    assert auto.experiment == "cvae_kl_transfer_frozen_kltarget3_left"
+    assert auto.agent.cvae.kl_target == 3.0 and auto.agent.cvae.kl_weight == study.kl_weight
+    variance = cvae_study.variant_config(tuned, "variance", 1)
+    assert variance.experiment == "cvae_variance_transfer_frozen_left"
+    assert variance.agent.cvae.kl_target is None

@@ -6,6 +6,7 @@ Reports the final-step success rate over N episodes and can render a video.
 import dataclasses
 import json
 import pathlib
+from typing import Literal
 
 import tyro
 
@@ -30,6 +31,9 @@ class EvaluateConfig:
     """Also render this many episodes (see --video-episodes) to this MP4."""
     video_episodes: int = 2
     """Episodes in the video."""
+    policy: Literal["actor", "cvae"] = "actor"
+    """Act with the run's actor, or with its CVAE alone (the mean of `agent.cvae.kl_samples`
+    actions drawn from p(a | s, g)): how good the prior is as a policy by itself."""
 
 
 def main(config: EvaluateConfig) -> dict:
@@ -38,10 +42,13 @@ def main(config: EvaluateConfig) -> dict:
     checkpoint = io.resolve_checkpoint(config.path, config.checkpoint)
     payload = io.load_checkpoint(checkpoint)
     task = payload["config"]["task"]
-    success, (agent, state) = evaluate_policy(task, checkpoint, config.episodes, config.seed)
+    success, (agent, state) = evaluate_policy(
+        task, checkpoint, config.episodes, config.seed, policy=config.policy
+    )
     result = {
         "checkpoint": str(checkpoint),
         "task": task,
+        "policy": config.policy,
         "episodes": config.episodes,
         "success_rate": success,
     }
@@ -56,7 +63,9 @@ def main(config: EvaluateConfig) -> dict:
             seed=config.seed,
         )
         frames, successes = render.render_episodes(
-            render_config, agent.policy_fn(policy_params(state)), env_kwargs(payload["config"])
+            render_config,
+            agent.policy_fn(policy_params(state), cvae=config.policy == "cvae"),
+            env_kwargs(payload["config"]),
         )
         render.write_video(config.video, frames)
         result["video"], result["video_success"] = str(config.video), successes

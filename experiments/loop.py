@@ -58,14 +58,27 @@ class Agent:
                 action = acting.explore(key, action, noise_eps, random_eps, config.max_u)
             return action
 
+        def cvae_act(params: PolicyParams, observation, goal, key, explore: bool = False):
+            # The CVAE alone as a policy: the mean of `kl_samples` actions drawn from
+            # p(a | s, g), the mean the moment-matched KL pulls the actor toward.
+            del explore
+            condition = self.learner.cvae_condition(params, observation, goal)
+            samples = self.learner.cvae.sample(
+                params.cvae_params, condition, key, cvae_config.kl_samples
+            )
+            return jnp.clip(jnp.mean(samples, axis=0), -config.max_u, config.max_u)
+
         self.train_cycle = jax.jit(train_cycle)
         self.act = jax.jit(act, static_argnames="explore")
+        self.cvae_act = jax.jit(cvae_act, static_argnames="explore")
         # The old replay is never used again: donate its buffers so the write happens in place.
         self.add = jax.jit(replay_lib.add, donate_argnums=0)
         self.update_normalizer = jax.jit(self.learner.update_normalizer)
 
-    def policy_fn(self, params: PolicyParams):
-        """A NumPy policy `GoalObservation -> action` for one environment or a batch."""
+    def policy_fn(self, params: PolicyParams, cvae: bool = False):
+        """A NumPy policy `GoalObservation -> action` for one environment or a batch (the
+        actor's, or with `cvae` the CVAE's alone)."""
+        act = self.cvae_act if cvae else self.act
 
         def policy(goal_observation):
             observation = np.asarray(goal_observation.observation, np.float32)
@@ -73,14 +86,14 @@ class Agent:
             single = observation.ndim == 1
             if single:
                 observation, goal = observation[None], goal[None]
-            action = np.asarray(self.act(params, observation, goal, jax.random.PRNGKey(0), False))
+            action = np.asarray(act(params, observation, goal, jax.random.PRNGKey(0), False))
             return action[0] if single else action
 
         return policy
 
 
-def collect(env: BatchedGoalEnv, agent: Agent, params: PolicyParams, key, explore: bool):
-    """Runs one episode in every copy of `env`.
+def collect(env: BatchedGoalEnv, agent: Agent, params: PolicyParams, key, explore: bool, act=None):
+    """Runs one episode in every copy of `env`, acting with `act` (default: `agent.act`).
 
     Returns:
         `(Episodes [num_envs, ...] as NumPy, final-step success [num_envs], key)`.
@@ -89,10 +102,11 @@ def collect(env: BatchedGoalEnv, agent: Agent, params: PolicyParams, key, explor
     observations, achieved, actions = [observation.observation], [observation.achieved_goal], []
     desired = observation.desired_goal
     success = np.zeros(env.num_envs, np.float32)
+    act = agent.act if act is None else act
     for _ in range(env.goal_spec.episode_length):
         key, act_key = jax.random.split(key)
         action = np.asarray(
-            agent.act(params, observation.observation, observation.desired_goal, act_key, explore)
+            act(params, observation.observation, observation.desired_goal, act_key, explore)
         )
         observation, _, success = env.step(action)
         observations.append(observation.observation)
@@ -348,18 +362,31 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
 
 
 def evaluate_policy(
-    task: str, checkpoint: pathlib.Path, episodes: int, seed: int, num_threads: int = 0
+    task: str,
+    checkpoint: pathlib.Path,
+    episodes: int,
+    seed: int,
+    num_threads: int = 0,
+    policy: str = "actor",
 ) -> tuple[float, tuple[Agent, TrainingState]]:
-    """Final-step success rate of a saved policy over `episodes` episodes, and the policy."""
+    """Final-step success rate of a saved policy over `episodes` episodes, and the policy.
+
+    `policy="cvae"` acts with the run's CVAE alone (`Agent.cvae_act`) instead of its actor.
+    """
+    if policy not in ("actor", "cvae"):
+        raise ValueError(f"policy must be 'actor' or 'cvae', got {policy!r}")
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})
     agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))
+    if policy == "cvae" and not agent_config.cvae.enabled:
+        raise ValueError(f"--policy cvae: the run of {checkpoint} has no CVAE")
     options = env_kwargs(saved_config)
     env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
     agent = Agent(agent_config, env.goal_spec)
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
-    _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False)
+    act = agent.cvae_act if policy == "cvae" else agent.act
+    _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False, act)
     return float(np.mean(success, dtype=np.float64)), (agent, state)
 
 

@@ -257,6 +257,24 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     assert (config.run_dir / "checkpoints" / "cvae.pkl").exists()
     if name != "cvae_only":
         return
+    # The CVAE alone acts as a policy: the clipped mean of its samples, not the actor's action.
+    from agents.ddpg_her.learning import policy_params
+    from experiments import evaluate
+    from experiments.loop import evaluate_policy
+
+    result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2, policy="cvae"))
+    assert result["policy"] == "cvae" and 0.0 <= result["success_rate"] <= 1.0
+    _, (agent_fns, state) = evaluate_policy(
+        "fetch_reach", config.run_dir / "checkpoints" / "latest.pkl", 1, 0
+    )
+    params, key = policy_params(state), jax.random.PRNGKey(3)
+    observation = jnp.zeros((5, 10)) + jnp.arange(5.0)[:, None]
+    goal = jnp.ones((5, 3))
+    action = np.asarray(agent_fns.cvae_act(params, observation, goal, key))
+    condition = agent_fns.learner.cvae_condition(params, observation, goal)
+    samples = agent_fns.learner.cvae.sample(params.cvae_params, condition, key, cvae.kl_samples)
+    np.testing.assert_allclose(action, np.clip(np.mean(samples, 0), -1, 1), rtol=1e-5, atol=1e-6)
+    assert not np.allclose(action, agent_fns.act(params, observation, goal, key, False))
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
     frozen = dataclasses.replace(

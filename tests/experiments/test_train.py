@@ -55,6 +55,8 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     # evaluate and plot read the run.
     result = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))
     assert 0.0 <= result["success_rate"] <= 1.0
+    with pytest.raises(ValueError, match="has no CVAE"):
+        evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3, policy="cvae"))
     out = plot.plot_runs([run.parent], tmp_path / "p.png")
     assert out.stat().st_size > 1000
     table = summarize.main(summarize.SummarizeConfig(paths=(run.parent,), thresholds=(0.0,)))

@@ -98,6 +98,9 @@ def policy_params(state: TrainingState) -> PolicyParams:
     )
 
 
+# |action| above this fraction of max_u counts as saturated (`actor/saturated_fraction`).
+SATURATED = 0.99
+
 # Range of a tuned alpha (`cvae.kl_target`): 1e-4 to 100.
 KL_LOG_ALPHA_RANGE = (math.log(1e-4), math.log(100.0))
 
@@ -231,14 +234,16 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             if use_kl:
                 kl = jnp.mean(kl_term(state.cvae_state.params, condition, action[rows], kl_key))
                 loss = loss + alpha * kl
-            return loss, (q_policy / action.shape[0], kl)
+            # Actions pinned at the tanh's bounds pass (almost) no gradient back to the actor.
+            saturated = jnp.mean(jnp.abs(action) > SATURATED * config.max_u, axis=0)
+            return loss, (q_policy / action.shape[0], kl, saturated)
 
         (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
             state.critic_params
         )
-        (actor_loss, (q_policy, kl)), actor_grads = jax.value_and_grad(actor_loss_fn, has_aux=True)(
-            state.actor_params
-        )
+        (actor_loss, (q_policy, kl, saturated)), actor_grads = jax.value_and_grad(
+            actor_loss_fn, has_aux=True
+        )(state.actor_params)
         critic_updates, critic_opt_state = critic_optimizer.update(
             critic_grads, state.critic_opt_state
         )
@@ -256,6 +261,9 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             "q/mean": jnp.mean(q),
             "q/policy": q_policy,
             "q/target": jnp.mean(target),
+            # Fraction of the batch whose action is within 1% of max_u, in its most saturated
+            # dimension: near 1, the actor is stuck at its bounds.
+            "actor/saturated_fraction": jnp.max(saturated),
             "her/relabelled_fraction": jnp.mean(batch.relabelled.astype(jnp.float32)),
             "her/reward": jnp.mean(batch.reward),
         }

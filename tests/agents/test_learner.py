@@ -244,3 +244,15 @@ def test_tuned_kl_weight_moves_toward_its_target_and_stays_in_range(target, rise
     assert low * 0.999 <= alpha <= high * 1.001
     assert np.isclose(alpha, high if rises else low, rtol=1e-3)
     assert np.isfinite(float(metrics["loss/actor"]))
+
+
+def test_saturated_fraction_reports_an_actor_stuck_at_its_bounds():
+    learner = make_learner(TINY, SPEC)
+    state = learner.init(jax.random.PRNGKey(0))
+    batch = _transitions(np.random.default_rng(4), batch=256)
+    _, fresh = learner.sgd_step(state, batch)
+    assert float(fresh["actor/saturated_fraction"]) < 0.05
+    # Scaled-up weights drive the tanh's inputs far out: every action sits at +-max_u.
+    stuck = state._replace(actor_params=jax.tree.map(lambda w: 100.0 * w, state.actor_params))
+    _, pinned = learner.sgd_step(stuck, batch)
+    assert float(pinned["actor/saturated_fraction"]) > 0.95

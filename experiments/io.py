@@ -85,6 +85,12 @@ def load_checkpoint(path: pathlib.Path) -> dict[str, Any]:
         raise CheckpointError(f"checkpoint {path} is corrupt: {error!r}") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path} is not a {FORMAT} file")
+    if isinstance(payload.get("config"), dict):
+        # Checkpoints of the first version stored every setting as a 0-d NumPy array.
+        payload["config"] = jax.tree.map(
+            lambda x: x.item() if isinstance(x, np.ndarray) and x.ndim == 0 else x,
+            payload["config"],
+        )
     return payload
 
 

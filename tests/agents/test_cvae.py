@@ -275,6 +275,13 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     samples = agent_fns.learner.cvae.sample(params.cvae_params, condition, key, cvae.kl_samples)
     np.testing.assert_allclose(action, np.clip(np.mean(samples, 0), -1, 1), rtol=1e-5, atol=1e-6)
     assert not np.allclose(action, agent_fns.act(params, observation, goal, key, False))
+    # diagnose reads the run's replay: saturation shares, the policy KL and its floor.
+    from experiments import diagnose
+
+    report = diagnose.main(diagnose.DiagnoseConfig(path=config.run_dir, batch_size=64))
+    assert len(report["saturated_fraction"]) == 4
+    assert all(0.0 <= share <= 1.0 for share in report["saturated_fraction"])
+    assert 0.0 <= report["policy_kl_floor"]["median"] <= report["policy_kl"]["max"]
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
     frozen = dataclasses.replace(

@@ -2,7 +2,9 @@
 
 import dataclasses
 import json
+import pickle
 
+import jax
 import numpy as np
 import pytest
 
@@ -57,6 +59,10 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert 0.0 <= result["success_rate"] <= 1.0
     with pytest.raises(ValueError, match="has no CVAE"):
         evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3, policy="cvae"))
+    from experiments import diagnose
+
+    report = diagnose.main(diagnose.DiagnoseConfig(path=run, batch_size=32))
+    assert "policy_kl" not in report and len(report["saturated_fraction"]) == 4
     out = plot.plot_runs([run.parent], tmp_path / "p.png")
     assert out.stat().st_size > 1000
     table = summarize.main(summarize.SummarizeConfig(paths=(run.parent,), thresholds=(0.0,)))
@@ -126,6 +132,16 @@ def test_corrupt_and_mismatched_checkpoints(tmp_path):
     io.save_checkpoint(latest, payload)
     train(dataclasses.replace(config, epochs=2, resume=True), progress=False)
     assert len(io.read_metrics(config.run_dir)) == 2
+    # The first version stored every setting as a 0-d array: such checkpoints still evaluate.
+    payload = io.load_checkpoint(latest)
+    payload["config"] = jax.tree.map(np.asarray, payload["config"])
+    with open(latest, "wb") as file:
+        pickle.dump(payload, file)
+    assert io.load_checkpoint(latest)["config"]["task"] == "fetch_reach"
+    result = evaluate.main(
+        evaluate.EvaluateConfig(path=config.run_dir, checkpoint="latest.pkl", episodes=2)
+    )
+    assert result["task"] == "fetch_reach"
     # A policy from another network size does not fit.
     bigger = dataclasses.replace(TINY_AGENT, hidden_sizes=(32, 32))
     other = _config(tmp_path / "other", epochs=1, agent=bigger, init_from=config.run_dir)

@@ -1,0 +1,123 @@
+"""Looks inside a saved run: its actor and its CVAE on a HER batch from its own replay.
+
+    python -m experiments.diagnose runs/fetch_push/cvae_kl_transfer_frozen/seed_2
+
+Prints, on `--batch-size` transitions sampled from the run's replay (in `latest.pkl`) with the
+run's own relabelling: the share of actions at the actor's bounds per dimension (a saturated
+tanh passes no gradient back), and, for a run with a CVAE, the moment-matched policy KL to it,
+the part of that KL the actor's mean cannot remove (pi~'s fixed std against the CVAE's
+spread), and the CVAE's per-dimension spread. `--checkpoint best.pkl` takes the parameters
+from another checkpoint of the run (the replay still comes from `latest.pkl`).
+"""
+
+import dataclasses
+import json
+import pathlib
+
+import jax
+import numpy as np
+import tyro
+
+import tasks
+from agents.cvae import losses as cvae_losses
+from agents.ddpg_her import her
+from agents.ddpg_her import replay as replay_lib
+from agents.ddpg_her.config import DDPGConfig
+from agents.ddpg_her.learning import SATURATED, policy_params
+from experiments import io
+from experiments.config import env_kwargs
+from experiments.loop import Agent, _agent_kwargs, _restore_replay
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class DiagnoseConfig:
+    """What to look at."""
+
+    path: tyro.conf.Positional[pathlib.Path]
+    """A run directory."""
+    checkpoint: str = "latest.pkl"
+    """Checkpoint whose parameters are examined: latest.pkl or best.pkl."""
+    batch_size: int = 4096
+    """Transitions sampled from the replay."""
+    seed: int = 0
+    """Seed of the sample."""
+
+
+def _quantiles(values) -> dict:
+    values = np.asarray(values, np.float64)
+    return {
+        "mean": float(values.mean()),
+        "median": float(np.median(values)),
+        "p90": float(np.percentile(values, 90)),
+        "p99": float(np.percentile(values, 99)),
+        "max": float(values.max()),
+    }
+
+
+def main(config: DiagnoseConfig) -> dict:
+    if config.batch_size < 1:
+        raise ValueError(f"batch_size must be positive, got {config.batch_size}")
+    latest = io.load_checkpoint(io.resolve_checkpoint(config.path, "latest.pkl"))
+    if "replay" not in latest:
+        raise io.CheckpointError(f"{config.path}: latest.pkl holds no replay")
+    saved_config = latest["config"]
+    agent_config = DDPGConfig(**_agent_kwargs(saved_config["agent"]))
+    goal_spec = tasks.load(saved_config["task"], **env_kwargs(saved_config)).task.goal_spec
+    agent = Agent(agent_config, goal_spec)
+    checkpoint = io.resolve_checkpoint(config.path, config.checkpoint)
+    payload = latest if checkpoint.name == "latest.pkl" else io.load_checkpoint(checkpoint)
+    state = agent.learner.init(jax.random.PRNGKey(0))
+    state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
+
+    episodes = latest["replay"]["episodes"]
+    empty = replay_lib.init_replay(
+        int(latest["replay"]["size"]),
+        goal_spec.episode_length,
+        episodes.observation.shape[-1],
+        episodes.desired_goal.shape[-1],
+        episodes.action.shape[-1],
+    )
+    replay = _restore_replay(empty, latest["replay"])
+    batch = her.sample_transitions(
+        jax.random.PRNGKey(config.seed),
+        replay,
+        config.batch_size,
+        agent_config.replay_strategy,
+        agent_config.future_p,
+        goal_spec.reward_fn,
+    )
+    params = policy_params(state)
+    action = np.asarray(agent.learner.policy(params, batch.observation, batch.goal))
+    report = {
+        "checkpoint": str(checkpoint),
+        "env_steps": int(payload.get("env_steps", -1)),
+        "transitions": config.batch_size,
+        "saturated_fraction": (np.abs(action) > SATURATED * agent_config.max_u)
+        .mean(0)
+        .round(4)
+        .tolist(),
+    }
+    if agent.learner.cvae is not None:
+        cvae_config = agent_config.cvae
+        condition = agent.learner.cvae_condition(params, batch.observation, batch.goal)
+        samples = agent.learner.cvae.sample(
+            params.cvae_params,
+            condition,
+            jax.random.PRNGKey(config.seed + 1),
+            cvae_config.kl_samples,
+        )
+        kl = cvae_losses.moment_matched_kl(action, cvae_config.policy_std, samples)
+        floor = cvae_losses.moment_matched_kl(samples.mean(0), cvae_config.policy_std, samples)
+        report.update(
+            {
+                "policy_kl": _quantiles(kl),
+                "policy_kl_floor": _quantiles(floor),
+                "cvae_std_median": np.median(np.asarray(samples.std(0)), 0).round(4).tolist(),
+            }
+        )
+    print(json.dumps(report, indent=2))
+    return report
+
+
+if __name__ == "__main__":
+    main(tyro.cli(DiagnoseConfig))

@@ -1,12 +1,14 @@
 """Success-rate curves of runs: `python -m experiments.plot runs/fetch_push/default ...`.
 
 Each argument is a run directory (with metrics.jsonl) or a folder of `seed_*` runs; runs in one
-folder are one curve: the mean over seeds (over the epochs all seeds ran) with the min-max
-spread shaded, and each seed as a thin line. Two panels: against environment steps and against
-wall-clock minutes.
+folder are one curve: the mean over seeds (over the epochs all seeds ran; a seed that stopped
+because it reached its `stop_at_success` counts at its final value after it stopped) with the
+min-max spread shaded, and each seed as a thin line. Two panels: against environment steps and
+against wall-clock minutes.
 """
 
 import dataclasses
+import json
 import pathlib
 
 import matplotlib
@@ -31,17 +33,57 @@ def _runs(path: pathlib.Path) -> list[pathlib.Path]:
 
 def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
     """Per-seed (env_steps, minutes, values) arrays of one curve."""
+    return [curve[:3] for curve in _curves(path, metric)]
+
+
+def _reached_target(run: pathlib.Path, records: list[dict]) -> bool:
+    """Whether the run stopped because its eval success reached its `stop_at_success`."""
+    try:
+        target = json.loads((run / "config.json").read_text()).get("stop_at_success")
+    except (OSError, ValueError):
+        return False
+    last = records[-1].get("eval/success_rate") if records else None
+    return target is not None and last is not None and last >= target
+
+
+def _curves(path: pathlib.Path, metric: str):
     out = []
     for run in _runs(path):
-        records = [r for r in read_metrics(run) if metric in r]
+        all_records = read_metrics(run)
+        records = [r for r in all_records if metric in r]
         out.append(
             (
                 np.array([r["env_steps"] for r in records], float),
                 np.array([r["wall_clock"] / 60 for r in records], float),
                 np.array([r[metric] for r in records], float),
+                _reached_target(run, all_records),
             )
         )
     return out
+
+
+def _mean_curve(per_seed, x_index: int):
+    """(x, values [seeds, epochs]) over the epochs every seed ran or finished; a seed that
+    stopped at its target is extended with its final value (and x with another seed's)."""
+    running = [c for c in per_seed if not c[3]] or [max(per_seed, key=lambda c: len(c[2]))]
+    length = min(len(c[2]) for c in running)
+    if length == 0:
+        return None, None
+    longest = max(per_seed, key=lambda c: len(c[2]))
+    x = longest[x_index][:length] if x_index == 0 else None
+    values, xs = [], []
+    for c in per_seed:
+        seed_values = c[2][:length]
+        seed_x = c[x_index][:length]
+        if len(seed_values) < length:  # stopped at its target: hold the final value
+            pad = length - len(seed_values)
+            seed_values = np.concatenate([seed_values, np.full(pad, c[2][-1])])
+            seed_x = np.concatenate([seed_x, longest[x_index][len(c[2]) : length]])
+        values.append(seed_values)
+        xs.append(seed_x)
+    if x is None:
+        x = np.mean(xs, axis=0)
+    return x, np.stack(values)
 
 
 def plot_runs(
@@ -54,14 +96,12 @@ def plot_runs(
     """Draws one curve per path against env steps and minutes; writes a PNG."""
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for index, path in enumerate(paths):
-        per_seed = curves(path, metric)
+        per_seed = _curves(path, metric)
         label = labels[index] if labels else f"{pathlib.Path(path).name} ({len(per_seed)} seeds)"
         for axis, x_index in ((axes[0], 0), (axes[1], 1)):
-            length = min(len(c[2]) for c in per_seed)
-            if length == 0:
+            x, values = _mean_curve(per_seed, x_index)
+            if x is None:
                 continue
-            x = np.mean([c[x_index][:length] for c in per_seed], axis=0)
-            values = np.stack([c[2][:length] for c in per_seed])
             (line,) = axis.plot(x, values.mean(axis=0), label=label)
             if len(per_seed) > 1:
                 axis.fill_between(
@@ -80,9 +120,10 @@ def plot_runs(
     axes[1].set_xlabel("wall-clock minutes")
     for axis in axes:
         axis.set_ylabel(metric)
-        axis.set_ylim(-0.02, 1.02)
+        if metric.endswith("success_rate"):
+            axis.set_ylim(-0.02, 1.02)
         axis.grid(alpha=0.3)
-    axes[0].legend(loc="lower right", fontsize=8)
+    axes[0].legend(loc="lower right" if metric.endswith("success_rate") else "best", fontsize=8)
     if title:
         figure.suptitle(title)
     figure.tight_layout()

@@ -288,3 +288,27 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     variance = cvae_study.variant_config(tuned, "variance", 1)
     assert variance.experiment == "cvae_variance_transfer_frozen_left"
     assert variance.agent.cvae.kl_target is None
+
+
+def _fake_run(path, successes, stop_at_success=0.97):
+    path.mkdir(parents=True)
+    (path / "config.json").write_text(json.dumps({"stop_at_success": stop_at_success}))
+    with open(path / "metrics.jsonl", "w") as file:
+        for epoch, success in enumerate(successes):
+            record = {"epoch": epoch, "env_steps": 100 * (epoch + 1)}
+            record.update({"wall_clock": 60.0 * (epoch + 1), "eval/success_rate": success})
+            file.write(json.dumps(record) + "\n")
+
+
+def test_mean_curve_holds_a_seed_that_stopped_at_its_target(tmp_path):
+    _fake_run(tmp_path / "arm" / "seed_0", [0.2, 0.98])  # stopped: reached 0.97
+    _fake_run(tmp_path / "arm" / "seed_1", [0.0, 0.2, 0.4, 0.6])
+    x, values = plot._mean_curve(plot._curves(tmp_path / "arm", "eval/success_rate"), 0)
+    np.testing.assert_array_equal(x, [100, 200, 300, 400])
+    np.testing.assert_allclose(values.mean(0), [0.1, 0.59, 0.69, 0.79])
+    # A seed cut short below its target (stopped for time) ends the mean where it ends.
+    _fake_run(tmp_path / "arm" / "seed_2", [0.1, 0.1, 0.1])
+    x, values = plot._mean_curve(plot._curves(tmp_path / "arm", "eval/success_rate"), 0)
+    assert len(x) == 3 and values.shape == (3, 3)
+    out = plot.plot_runs([tmp_path / "arm"], tmp_path / "kl.png", metric="eval/success_rate")
+    assert out.stat().st_size > 1000

@@ -18,7 +18,7 @@ import tyro
 import tasks
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import plot, summarize
+from experiments import io, plot, summarize
 from experiments.config import TrainConfig
 from experiments.io import read_metrics
 from experiments.loop import train
@@ -117,10 +117,7 @@ def _finished(config: TrainConfig) -> bool:
     if not records:
         return False
     last = records[-1]
-    stopped = config.stop_at_success is not None and (
-        last["eval/success_rate"] >= config.stop_at_success
-    )
-    return stopped or last["epoch"] + 1 >= config.epochs
+    return io.reached_stop(last, config.stop_at_success) or last["epoch"] + 1 >= config.epochs
 
 
 def main(study: CVAEStudyConfig) -> str:

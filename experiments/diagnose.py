@@ -69,13 +69,12 @@ def main(config: DiagnoseConfig) -> dict:
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
 
-    episodes = latest["replay"]["episodes"]
     empty = replay_lib.init_replay(
         int(latest["replay"]["size"]),
         goal_spec.episode_length,
-        episodes.observation.shape[-1],
-        episodes.desired_goal.shape[-1],
-        episodes.action.shape[-1],
+        goal_spec.observation_dim,
+        goal_spec.goal_dim,
+        goal_spec.action_dim,
     )
     replay = _restore_replay(empty, latest["replay"])
     batch = her.sample_transitions(

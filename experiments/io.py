@@ -87,10 +87,7 @@ def load_checkpoint(path: pathlib.Path) -> dict[str, Any]:
         raise CheckpointError(f"{path} is not a {FORMAT} file")
     if isinstance(payload.get("config"), dict):
         # Checkpoints of the first version stored every setting as a 0-d NumPy array.
-        payload["config"] = jax.tree.map(
-            lambda x: x.item() if isinstance(x, np.ndarray) and x.ndim == 0 else x,
-            payload["config"],
-        )
+        payload["config"] = jax.tree.map(_plain, payload["config"])
     return payload
 
 
@@ -150,3 +147,8 @@ def read_metrics(path: pathlib.Path) -> list[dict]:
     if path.is_dir():
         path = path / "metrics.jsonl"
     return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def reached_stop(record: dict, stop_at_success: float | None) -> bool:
+    """Whether an epoch's record meets the run's `stop_at_success` (the run stops there)."""
+    return stop_at_success is not None and record.get("eval/success_rate", -1.0) >= stop_at_success

@@ -282,10 +282,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             sps=f"{record['time/env_steps_per_second']:.0f}",
         )
         done_steps = config.max_env_steps is not None and env_steps >= config.max_env_steps
-        done_success = (
-            config.stop_at_success is not None
-            and record["eval/success_rate"] >= config.stop_at_success
-        )
+        done_success = io.reached_stop(record, config.stop_at_success)
         done_time = config.max_minutes is not None and elapsed >= 60 * config.max_minutes
         if done_steps or done_success or done_time:
             break

@@ -18,7 +18,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import tyro  # noqa: E402
 
-from experiments.io import read_metrics  # noqa: E402
+from experiments.io import reached_stop, read_metrics  # noqa: E402
 
 
 def _runs(path: pathlib.Path) -> list[pathlib.Path]:
@@ -32,31 +32,21 @@ def _runs(path: pathlib.Path) -> list[pathlib.Path]:
 
 
 def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
-    """Per-seed (env_steps, minutes, values) arrays of one curve."""
-    return [curve[:3] for curve in _curves(path, metric)]
-
-
-def _reached_target(run: pathlib.Path, records: list[dict]) -> bool:
-    """Whether the run stopped because its eval success reached its `stop_at_success`."""
-    try:
-        target = json.loads((run / "config.json").read_text()).get("stop_at_success")
-    except (OSError, ValueError):
-        return False
-    last = records[-1].get("eval/success_rate") if records else None
-    return target is not None and last is not None and last >= target
-
-
-def _curves(path: pathlib.Path, metric: str):
+    """Per-seed (env_steps, minutes, values, stopped at its `stop_at_success`) of one curve."""
     out = []
     for run in _runs(path):
         all_records = read_metrics(run)
         records = [r for r in all_records if metric in r]
+        try:
+            target = json.loads((run / "config.json").read_text()).get("stop_at_success")
+        except (OSError, ValueError):
+            target = None
         out.append(
             (
                 np.array([r["env_steps"] for r in records], float),
                 np.array([r["wall_clock"] / 60 for r in records], float),
                 np.array([r[metric] for r in records], float),
-                _reached_target(run, all_records),
+                bool(all_records) and reached_stop(all_records[-1], target),
             )
         )
     return out
@@ -64,26 +54,17 @@ def _curves(path: pathlib.Path, metric: str):
 
 def _mean_curve(per_seed, x_index: int):
     """(x, values [seeds, epochs]) over the epochs every seed ran or finished; a seed that
-    stopped at its target is extended with its final value (and x with another seed's)."""
-    running = [c for c in per_seed if not c[3]] or [max(per_seed, key=lambda c: len(c[2]))]
-    length = min(len(c[2]) for c in running)
+    stopped at its target is extended with its final value (and x with the longest seed's)."""
+    longest = max(per_seed, key=lambda c: len(c[2]))
+    length = min((len(c[2]) for c in per_seed if not c[3]), default=len(longest[2]))
     if length == 0:
         return None, None
-    longest = max(per_seed, key=lambda c: len(c[2]))
-    x = longest[x_index][:length] if x_index == 0 else None
-    values, xs = [], []
+    xs, values = [], []
     for c in per_seed:
-        seed_values = c[2][:length]
-        seed_x = c[x_index][:length]
-        if len(seed_values) < length:  # stopped at its target: hold the final value
-            pad = length - len(seed_values)
-            seed_values = np.concatenate([seed_values, np.full(pad, c[2][-1])])
-            seed_x = np.concatenate([seed_x, longest[x_index][len(c[2]) : length]])
-        values.append(seed_values)
-        xs.append(seed_x)
-    if x is None:
-        x = np.mean(xs, axis=0)
-    return x, np.stack(values)
+        held = length - len(c[2][:length])  # epochs after a seed stopped at its target
+        xs.append(np.concatenate([c[x_index][:length], longest[x_index][len(c[2]) : length]]))
+        values.append(np.concatenate([c[2][:length], np.full(held, c[2][-1])]))
+    return np.mean(xs, axis=0), np.stack(values)
 
 
 def plot_runs(
@@ -96,7 +77,7 @@ def plot_runs(
     """Draws one curve per path against env steps and minutes; writes a PNG."""
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for index, path in enumerate(paths):
-        per_seed = _curves(path, metric)
+        per_seed = curves(path, metric)
         label = labels[index] if labels else f"{pathlib.Path(path).name} ({len(per_seed)} seeds)"
         for axis, x_index in ((axes[0], 0), (axes[1], 1)):
             x, values = _mean_curve(per_seed, x_index)

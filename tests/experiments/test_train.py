@@ -303,12 +303,12 @@ def _fake_run(path, successes, stop_at_success=0.97):
 def test_mean_curve_holds_a_seed_that_stopped_at_its_target(tmp_path):
     _fake_run(tmp_path / "arm" / "seed_0", [0.2, 0.98])  # stopped: reached 0.97
     _fake_run(tmp_path / "arm" / "seed_1", [0.0, 0.2, 0.4, 0.6])
-    x, values = plot._mean_curve(plot._curves(tmp_path / "arm", "eval/success_rate"), 0)
+    x, values = plot._mean_curve(plot.curves(tmp_path / "arm", "eval/success_rate"), 0)
     np.testing.assert_array_equal(x, [100, 200, 300, 400])
     np.testing.assert_allclose(values.mean(0), [0.1, 0.59, 0.69, 0.79])
     # A seed cut short below its target (stopped for time) ends the mean where it ends.
     _fake_run(tmp_path / "arm" / "seed_2", [0.1, 0.1, 0.1])
-    x, values = plot._mean_curve(plot._curves(tmp_path / "arm", "eval/success_rate"), 0)
+    x, values = plot._mean_curve(plot.curves(tmp_path / "arm", "eval/success_rate"), 0)
     assert len(x) == 3 and values.shape == (3, 3)
     out = plot.plot_runs([tmp_path / "arm"], tmp_path / "kl.png", metric="eval/success_rate")
     assert out.stat().st_size > 1000

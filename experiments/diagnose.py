@@ -6,8 +6,11 @@ Prints, on `--batch-size` transitions sampled from the run's replay (in `latest.
 run's own relabelling: the share of actions at the actor's bounds per dimension (a saturated
 tanh passes no gradient back), and, for a run with a CVAE, the moment-matched policy KL to it,
 the part of that KL the actor's mean cannot remove (pi~'s fixed std against the CVAE's
-spread), and the CVAE's per-dimension spread. `--checkpoint best.pkl` takes the parameters
-from another checkpoint of the run (the replay still comes from `latest.pkl`).
+spread), and the CVAE's per-dimension spread. Per action dimension it also sets the two pulls
+on the actor's action side by side: the critic's (median |dQ/da|, what the DPG loss follows)
+and the KL term's (median alpha * |d KL / d mu|, alpha the run's weight at the checkpoint; 0 for
+a passive CVAE), with the actor's and the CVAE's mean actions. `--checkpoint best.pkl` takes
+the parameters from another checkpoint of the run (the replay still comes from `latest.pkl`).
 """
 
 import dataclasses
@@ -15,6 +18,7 @@ import json
 import pathlib
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import tyro
 
@@ -23,7 +27,8 @@ from agents.cvae import losses as cvae_losses
 from agents.ddpg_her import her
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
-from agents.ddpg_her.learning import SATURATED, policy_params
+from agents.ddpg_her.learning import SATURATED, kl_weight, policy_params
+from agents.ddpg_her.networks import make_networks
 from experiments import io
 from experiments.config import env_kwargs
 from experiments.loop import Agent, _agent_kwargs, _restore_replay
@@ -87,6 +92,11 @@ def main(config: DiagnoseConfig) -> dict:
     )
     params = policy_params(state)
     action = np.asarray(agent.learner.policy(params, batch.observation, batch.goal))
+    critic = make_networks(agent_config, goal_spec.action_dim).critic_apply
+    inputs = agent.learner.preprocess(params, batch.observation, batch.goal)
+    critic_pull = np.asarray(  # dQ/da at the actor's action, per transition
+        jax.grad(lambda a: jnp.sum(critic(state.critic_params, inputs, a)))(jnp.asarray(action))
+    )
     report = {
         "checkpoint": str(checkpoint),
         "env_steps": int(payload.get("env_steps", -1)),
@@ -95,6 +105,8 @@ def main(config: DiagnoseConfig) -> dict:
         .mean(0)
         .round(4)
         .tolist(),
+        "actor_mean": action.mean(0).round(4).tolist(),
+        "critic_pull_median": np.median(np.abs(critic_pull), 0).round(5).tolist(),
     }
     if agent.learner.cvae is not None:
         cvae_config = agent_config.cvae
@@ -105,13 +117,22 @@ def main(config: DiagnoseConfig) -> dict:
             jax.random.PRNGKey(config.seed + 1),
             cvae_config.kl_samples,
         )
-        kl = cvae_losses.moment_matched_kl(action, cvae_config.policy_std, samples)
+
+        def policy_kl(mean):
+            return cvae_losses.moment_matched_kl(mean, cvae_config.policy_std, samples)
+
+        kl = policy_kl(action)
+        kl_pull = np.asarray(jax.grad(lambda mean: jnp.sum(policy_kl(mean)))(jnp.asarray(action)))
+        alpha = float(kl_weight(agent_config, state)) if cvae_config.kl_weight > 0 else 0.0
         floor = cvae_losses.moment_matched_kl(samples.mean(0), cvae_config.policy_std, samples)
         report.update(
             {
                 "policy_kl": _quantiles(kl),
                 "policy_kl_floor": _quantiles(floor),
                 "cvae_std_median": np.median(np.asarray(samples.std(0)), 0).round(4).tolist(),
+                "cvae_mean": np.asarray(samples.mean(0)).mean(0).round(4).tolist(),
+                "kl_weight": alpha,
+                "kl_pull_median": np.median(alpha * np.abs(kl_pull), 0).round(5).tolist(),
             }
         )
     print(json.dumps(report, indent=2))

@@ -282,6 +282,10 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     assert len(report["saturated_fraction"]) == 4
     assert all(0.0 <= share <= 1.0 for share in report["saturated_fraction"])
     assert 0.0 <= report["policy_kl_floor"]["median"] <= report["policy_kl"]["max"]
+    # The two pulls on the action: the critic's is there; a passive CVAE (alpha 0) pulls not.
+    assert len(report["critic_pull_median"]) == 4 and max(report["critic_pull_median"]) > 0
+    assert report["kl_weight"] == 0.0 and report["kl_pull_median"] == [0.0] * 4
+    assert all(-1.0 <= m <= 1.0 for m in report["actor_mean"] + report["cvae_mean"])
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
     frozen = dataclasses.replace(

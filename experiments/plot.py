@@ -32,11 +32,19 @@ def _runs(path: pathlib.Path) -> list[pathlib.Path]:
 
 
 def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
-    """Per-seed (env_steps, minutes, values, stopped at its `stop_at_success`) of one curve."""
+    """Per-seed (env_steps, minutes, values, stopped at its `stop_at_success`) of one curve.
+
+    A seed that logs no `metric` at all (e.g. written before the metric existed) is left out.
+
+    Raises:
+        ValueError: no seed under `path` logs `metric`.
+    """
     out = []
     for run in _runs(path):
         all_records = read_metrics(run)
         records = [r for r in all_records if metric in r]
+        if not records:
+            continue
         try:
             target = json.loads((run / "config.json").read_text()).get("stop_at_success")
         except (OSError, ValueError):
@@ -49,6 +57,8 @@ def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
                 bool(all_records) and reached_stop(all_records[-1], target),
             )
         )
+    if not out:
+        raise ValueError(f"no run under {path} logs {metric!r}")
     return out
 
 

@@ -312,3 +312,11 @@ def test_mean_curve_holds_a_seed_that_stopped_at_its_target(tmp_path):
     assert len(x) == 3 and values.shape == (3, 3)
     out = plot.plot_runs([tmp_path / "arm"], tmp_path / "kl.png", metric="eval/success_rate")
     assert out.stat().st_size > 1000
+    # A seed that does not log a metric (older than it) is left out of that metric's curve.
+    with open(tmp_path / "arm" / "seed_1" / "metrics.jsonl", "a") as file:
+        record = {"epoch": 4, "env_steps": 500, "wall_clock": 300.0, "eval/success_rate": 0.7}
+        file.write(json.dumps({**record, "actor/saturated_fraction": 0.25}) + "\n")
+    (saturation,) = plot.curves(tmp_path / "arm", "actor/saturated_fraction")
+    np.testing.assert_array_equal(saturation[2], [0.25])
+    with pytest.raises(ValueError, match="logs 'loss/actor'"):
+        plot.curves(tmp_path / "arm", "loss/actor")

@@ -124,7 +124,7 @@ def main(config: DiagnoseConfig) -> dict:
         kl = policy_kl(action)
         kl_pull = np.asarray(jax.grad(lambda mean: jnp.sum(policy_kl(mean)))(jnp.asarray(action)))
         alpha = float(kl_weight(agent_config, state)) if cvae_config.kl_weight > 0 else 0.0
-        floor = cvae_losses.moment_matched_kl(samples.mean(0), cvae_config.policy_std, samples)
+        floor = policy_kl(samples.mean(0))
         report.update(
             {
                 "policy_kl": _quantiles(kl),

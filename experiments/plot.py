@@ -54,7 +54,7 @@ def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
                 np.array([r["env_steps"] for r in records], float),
                 np.array([r["wall_clock"] / 60 for r in records], float),
                 np.array([r[metric] for r in records], float),
-                bool(all_records) and reached_stop(all_records[-1], target),
+                reached_stop(all_records[-1], target),
             )
         )
     if not out:
@@ -67,8 +67,6 @@ def _mean_curve(per_seed, x_index: int):
     stopped at its target is extended with its final value (and x with the longest seed's)."""
     longest = max(per_seed, key=lambda c: len(c[2]))
     length = min((len(c[2]) for c in per_seed if not c[3]), default=len(longest[2]))
-    if length == 0:
-        return None, None
     xs, values = [], []
     for c in per_seed:
         held = length - len(c[2][:length])  # epochs after a seed stopped at its target
@@ -91,8 +89,6 @@ def plot_runs(
         label = labels[index] if labels else f"{pathlib.Path(path).name} ({len(per_seed)} seeds)"
         for axis, x_index in ((axes[0], 0), (axes[1], 1)):
             x, values = _mean_curve(per_seed, x_index)
-            if x is None:
-                continue
             (line,) = axis.plot(x, values.mean(axis=0), label=label)
             if len(per_seed) > 1:
                 axis.fill_between(

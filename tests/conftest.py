@@ -1,8 +1,29 @@
-"""Shared fixtures: environments are costly to compile, so tests reuse them per module."""
+"""Shared fixtures: environments are costly to compile, so tests reuse them per module.
 
+Most of the suite's time is XLA compiling tiny learners, not running them: the tests compile
+with LLVM's optimisation off (`--xla_backend_optimization_level=0`: a tiny run's training cycle
+compiles in a third of the time; what it computes is the same program), and XLA's persistent
+compilation cache, in a directory that lives as long as the test session, compiles each distinct
+program once (each `Agent` jits its own closures, so jit's in-memory cache cannot see a repeat).
+"""
+
+import atexit
 import os
+import shutil
+import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
+os.environ["XLA_FLAGS"] = " ".join(
+    [os.environ.get("XLA_FLAGS", ""), "--xla_backend_optimization_level=0"]
+).strip()
+
+import jax  # noqa: E402
+
+_COMPILATION_CACHE = tempfile.mkdtemp(prefix="cvae_her_xla_cache_")
+atexit.register(shutil.rmtree, _COMPILATION_CACHE, ignore_errors=True)
+jax.config.update("jax_compilation_cache_dir", _COMPILATION_CACHE)
+jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
+jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

@@ -210,6 +210,8 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         start_epoch = int(payload["epoch"]) + 1
         env_steps, elapsed = int(payload["env_steps"]), float(payload["elapsed"])
         best_success = float(payload["best_success"])
+        # The run goes on with these settings (a longer budget, another stop target): record them.
+        (run_dir / "config.json").write_text(json.dumps(config_dict, indent=2))
     elif config.init_from is not None:
         state = load_policy_into(state, config.init_from)
     if not resuming and config.agent.cvae.init_from:

@@ -81,8 +81,12 @@ def plot_runs(
     labels: list[str] | None = None,
     metric: str = "eval/success_rate",
     title: str | None = None,
+    ymax: float | None = None,
 ) -> pathlib.Path:
-    """Draws one curve per path against env steps and minutes; writes a PNG."""
+    """Draws one curve per path against env steps and minutes; writes a PNG. Success rates are
+    drawn on [0, 1] unless `ymax` sets the top of the y axis (any metric)."""
+    if ymax is not None and not ymax > 0:
+        raise ValueError(f"ymax must be a positive number, got {ymax}")
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for index, path in enumerate(paths):
         per_seed = curves(path, metric)
@@ -107,10 +111,12 @@ def plot_runs(
     axes[1].set_xlabel("wall-clock minutes")
     for axis in axes:
         axis.set_ylabel(metric)
-        if metric.endswith("success_rate"):
-            axis.set_ylim(-0.02, 1.02)
+        top = ymax if ymax is not None else 1.0 if metric.endswith("success_rate") else None
+        if top is not None:
+            axis.set_ylim(-0.02 * top, 1.02 * top)
         axis.grid(alpha=0.3)
-    axes[0].legend(loc="lower right" if metric.endswith("success_rate") else "best", fontsize=8)
+    full_range = metric.endswith("success_rate") and ymax is None
+    axes[0].legend(loc="lower right" if full_range else "best", fontsize=8)
     if title:
         figure.suptitle(title)
     figure.tight_layout()
@@ -135,6 +141,8 @@ class PlotConfig:
     """Metric to plot from metrics.jsonl."""
     title: str | None = None
     """Figure title."""
+    ymax: float | None = None
+    """Top of the y axis (success rates default to 1: set it lower for a task that stays low)."""
 
 
 def main(config: PlotConfig) -> pathlib.Path:
@@ -144,6 +152,7 @@ def main(config: PlotConfig) -> pathlib.Path:
         list(config.labels or []) or None,
         config.metric,
         config.title,
+        config.ymax,
     )
     print(f"wrote {out}")
     return out

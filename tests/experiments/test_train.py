@@ -79,7 +79,10 @@ def test_resume_reproduces_the_uninterrupted_run(tmp_path):
     train(full, progress=False)
     part = _config(tmp_path / "part", epochs=1)
     train(part, progress=False)
+    assert json.loads((part.run_dir / "config.json").read_text())["epochs"] == 1
     train(dataclasses.replace(part, epochs=3, resume=True), progress=False)
+    # config.json records the budget the resumed run was extended to.
+    assert json.loads((part.run_dir / "config.json").read_text())["epochs"] == 3
     a, b = io.read_metrics(full.run_dir), io.read_metrics(part.run_dir)
     assert len(a) == len(b) == 3
     for x, y in zip(a, b):
@@ -312,6 +315,10 @@ def test_mean_curve_holds_a_seed_that_stopped_at_its_target(tmp_path):
     assert len(x) == 3 and values.shape == (3, 3)
     out = plot.plot_runs([tmp_path / "arm"], tmp_path / "kl.png", metric="eval/success_rate")
     assert out.stat().st_size > 1000
+    low = plot.plot_runs([tmp_path / "arm"], tmp_path / "low.png", ymax=0.25)
+    assert low.stat().st_size > 1000 and low.read_bytes() != out.read_bytes()
+    with pytest.raises(ValueError, match="ymax must be a positive number"):
+        plot.plot_runs([tmp_path / "arm"], tmp_path / "bad.png", ymax=0.0)
     # A seed that does not log a metric (older than it) is left out of that metric's curve.
     with open(tmp_path / "arm" / "seed_1" / "metrics.jsonl", "a") as file:
         record = {"epoch": 4, "env_steps": 500, "wall_clock": 300.0, "eval/success_rate": 0.7}

@@ -168,8 +168,6 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     run_dir = config.run_dir
     resuming = io.prepare_run_dir(run_dir, overwrite=config.overwrite, resume=config.resume)
     config_dict = to_dict(config)
-    if not resuming:
-        (run_dir / "config.json").write_text(json.dumps(config_dict, indent=2))
 
     train_env = BatchedGoalEnv(
         config.task,
@@ -210,12 +208,12 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         start_epoch = int(payload["epoch"]) + 1
         env_steps, elapsed = int(payload["env_steps"]), float(payload["elapsed"])
         best_success = float(payload["best_success"])
-        # The run goes on with these settings (a longer budget, another stop target): record them.
-        (run_dir / "config.json").write_text(json.dumps(config_dict, indent=2))
     elif config.init_from is not None:
         state = load_policy_into(state, config.init_from)
     if not resuming and config.agent.cvae.init_from:
         state = load_cvae_into(state, agent, config.agent.cvae.init_from)
+    # The settings the run goes on with; a resumed one may carry a longer budget or another target.
+    (run_dir / "config.json").write_text(json.dumps(config_dict, indent=2))
     log = io.MetricsLog(run_dir / "metrics.jsonl", keep_until_epoch=start_epoch - 1)
 
     episode_steps = config.num_envs * spec.episode_length

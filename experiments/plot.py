@@ -109,13 +109,13 @@ def plot_runs(
                     )
     axes[0].set_xlabel("environment steps")
     axes[1].set_xlabel("wall-clock minutes")
+    full_range = metric.endswith("success_rate") and ymax is None
+    top = 1.0 if full_range else ymax
     for axis in axes:
         axis.set_ylabel(metric)
-        top = ymax if ymax is not None else 1.0 if metric.endswith("success_rate") else None
         if top is not None:
             axis.set_ylim(-0.02 * top, 1.02 * top)
         axis.grid(alpha=0.3)
-    full_range = metric.endswith("success_rate") and ymax is None
     axes[0].legend(loc="lower right" if full_range else "best", fontsize=8)
     if title:
         figure.suptitle(title)

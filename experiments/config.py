@@ -1,6 +1,7 @@
 """The training run's configuration: one frozen dataclass, turned into the CLI by tyro."""
 
 import dataclasses
+import math
 import pathlib
 from collections.abc import Mapping
 from typing import Literal
@@ -9,6 +10,23 @@ from agents.ddpg_her.config import DDPGConfig
 
 # Published schedule: epochs of 50 cycles, 10 for FetchReach (baselines DEFAULT_ENV_PARAMS).
 DEFAULT_CYCLES = {"fetch_reach": 10}
+# Settings a resumed run may change (budgets, outputs, where the run lives, and the starting
+# points that only a new run uses); every other setting must equal the checkpoint's.
+RESUME_MAY_CHANGE = (
+    "epochs",
+    "max_env_steps",
+    "max_minutes",
+    "stop_at_success",
+    "video",
+    "video_episodes",
+    "num_threads",
+    "overwrite",
+    "resume",
+    "run_root",
+    "experiment",
+    "init_from",
+    "agent.cvae.init_from",
+)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -52,7 +70,9 @@ class TrainConfig:
     overwrite: bool = False
     """Delete an existing run directory and start afresh."""
     resume: bool = False
-    """Continue an existing run from its latest checkpoint."""
+    """Continue an existing run from its latest checkpoint. Every setting must equal the
+    checkpoint's except epochs, max-env-steps, max-minutes, stop-at-success, video,
+    video-episodes, num-threads, run-root, experiment, init-from and agent.cvae.init-from."""
     init_from: pathlib.Path | None = None
     """Start from a saved policy: a run directory or a checkpoint file."""
     video: bool = True
@@ -104,8 +124,23 @@ class TrainConfig:
             raise ValueError(f"max_minutes must be positive, got {self.max_minutes}")
         if self.max_env_steps is not None and self.max_env_steps < 1:
             raise ValueError(f"max_env_steps must be positive, got {self.max_env_steps}")
+        for name, value in _floats(to_dict(self)):
+            if not math.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value}")
         self.agent.validate()
         return self
+
+
+def _floats(entry: dict, prefix: str = ""):
+    """(name, value) of every float setting of a `to_dict` tree, tuples' items included."""
+    for key, value in entry.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, dict):
+            yield from _floats(value, f"{name}.")
+        elif isinstance(value, list):
+            yield from ((name, item) for item in value if isinstance(item, float))
+        elif isinstance(value, float):
+            yield name, value
 
 
 # A run's task settings and their TrainConfig defaults (also the values of runs saved before

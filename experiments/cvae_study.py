@@ -13,12 +13,15 @@ import dataclasses
 import pathlib
 from typing import Literal
 
-import tyro
-
 import tasks
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import io, plot, summarize
+from experiments import (
+    cli,  # noqa: E402
+    io,
+    plot,
+    summarize,
+)
 from experiments.config import TrainConfig
 from experiments.io import read_metrics
 from experiments.loop import train
@@ -131,7 +134,7 @@ def main(study: CVAEStudyConfig) -> str:
                 if config.run_dir.exists():
                     unfinished.append(f"{config.experiment}/seed_{seed}")
                 continue
-            resume = (config.run_dir / "checkpoints" / "latest.pkl").exists()
+            resume = (config.run_dir / "checkpoints" / io.LATEST).exists()
             train(dataclasses.replace(config, resume=resume))
         if any(config.run_dir.parent.glob("seed_*")):
             experiments.append(config.run_dir.parent)
@@ -157,4 +160,4 @@ def main(study: CVAEStudyConfig) -> str:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(CVAEStudyConfig))
+    cli.run(main, CVAEStudyConfig)

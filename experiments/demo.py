@@ -6,6 +6,7 @@ final_policy.mp4). A few minutes on a 2-core machine.
 
 import json
 
+from experiments import cli
 from experiments.config import TrainConfig
 from experiments.loop import train
 
@@ -18,4 +19,4 @@ def main() -> dict:
 
 
 if __name__ == "__main__":
-    main()
+    cli.run(main)

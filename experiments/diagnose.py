@@ -2,15 +2,15 @@
 
     python -m experiments.diagnose runs/fetch_push/cvae_kl_transfer_frozen/seed_2
 
-Prints, on `--batch-size` transitions sampled from the run's replay (in `latest.pkl`) with the
+Prints, on `--batch-size` transitions sampled from the run's replay (in `latest.npz`) with the
 run's own relabelling: the share of actions at the actor's bounds per dimension (a saturated
 tanh passes no gradient back), and, for a run with a CVAE, the moment-matched policy KL to it,
 the part of that KL the actor's mean cannot remove (pi~'s fixed std against the CVAE's
 spread), and the CVAE's per-dimension spread. Per action dimension it also sets the two pulls
 on the actor's action side by side: the critic's (median |dQ/da|, what the DPG loss follows)
 and the KL term's (median alpha * |d KL / d mu|, alpha the run's weight at the checkpoint; 0 for
-a passive CVAE), with the actor's and the CVAE's mean actions. `--checkpoint best.pkl` takes
-the parameters from another checkpoint of the run (the replay still comes from `latest.pkl`).
+a passive CVAE), with the actor's and the CVAE's mean actions. `--checkpoint best.npz` takes
+the parameters from another checkpoint of the run (the replay still comes from `latest.npz`).
 """
 
 import dataclasses
@@ -29,7 +29,10 @@ from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import SATURATED, kl_weight, policy_params
 from agents.ddpg_her.networks import make_networks
-from experiments import io
+from experiments import (
+    cli,  # noqa: E402
+    io,
+)
 from experiments.config import env_kwargs
 from experiments.loop import Agent, _agent_kwargs, _restore_replay
 
@@ -40,8 +43,8 @@ class DiagnoseConfig:
 
     path: tyro.conf.Positional[pathlib.Path]
     """A run directory."""
-    checkpoint: str = "latest.pkl"
-    """Checkpoint whose parameters are examined: latest.pkl or best.pkl."""
+    checkpoint: str = "latest.npz"
+    """Checkpoint whose parameters are examined: latest.npz or best.npz."""
     batch_size: int = 4096
     """Transitions sampled from the replay."""
     seed: int = 0
@@ -62,26 +65,27 @@ def _quantiles(values) -> dict:
 def main(config: DiagnoseConfig) -> dict:
     if config.batch_size < 1:
         raise ValueError(f"batch_size must be positive, got {config.batch_size}")
-    latest = io.load_checkpoint(io.resolve_checkpoint(config.path, "latest.pkl"))
-    if "replay" not in latest:
-        raise io.CheckpointError(f"{config.path}: latest.pkl holds no replay")
+    latest = io.load_checkpoint(
+        io.resolve_checkpoint(config.path, io.LATEST),
+        required=("config", "state", "replay_episodes", "replay_size", "replay_insert_index"),
+    )
     saved_config = latest["config"]
     agent_config = DDPGConfig(**_agent_kwargs(saved_config["agent"]))
     goal_spec = tasks.load(saved_config["task"], **env_kwargs(saved_config)).task.goal_spec
     agent = Agent(agent_config, goal_spec)
     checkpoint = io.resolve_checkpoint(config.path, config.checkpoint)
-    payload = latest if checkpoint.name == "latest.pkl" else io.load_checkpoint(checkpoint)
+    payload = latest if checkpoint.name == "latest.npz" else io.load_checkpoint(checkpoint)
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
 
     empty = replay_lib.init_replay(
-        int(latest["replay"]["size"]),
+        int(latest["replay_size"]),
         goal_spec.episode_length,
         goal_spec.observation_dim,
         goal_spec.goal_dim,
         goal_spec.action_dim,
     )
-    replay = _restore_replay(empty, latest["replay"])
+    replay = _restore_replay(empty, latest)
     batch = her.sample_transitions(
         jax.random.PRNGKey(config.seed),
         replay,
@@ -140,4 +144,4 @@ def main(config: DiagnoseConfig) -> dict:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(DiagnoseConfig))
+    cli.run(main, DiagnoseConfig)

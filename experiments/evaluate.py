@@ -10,7 +10,10 @@ from typing import Literal
 
 import tyro
 
-from experiments import io
+from experiments import (
+    cli,  # noqa: E402
+    io,
+)
 from experiments.config import env_kwargs
 from experiments.loop import evaluate_policy
 
@@ -21,8 +24,8 @@ class EvaluateConfig:
 
     path: tyro.conf.Positional[pathlib.Path]
     """A run directory or a checkpoint file."""
-    checkpoint: str = "best.pkl"
-    """Which checkpoint of a run directory: best.pkl or latest.pkl."""
+    checkpoint: str = "best.npz"
+    """Which checkpoint of a run directory: best.npz or latest.npz."""
     episodes: int = 100
     """Number of evaluation episodes."""
     seed: int = 12345
@@ -41,7 +44,9 @@ def main(config: EvaluateConfig) -> dict:
         raise ValueError(f"episodes must be positive, got {config.episodes}")
     checkpoint = io.resolve_checkpoint(config.path, config.checkpoint)
     payload = io.load_checkpoint(checkpoint)
-    task = payload["config"]["task"]
+    task = payload["config"].get("task") if isinstance(payload["config"], dict) else None
+    if not isinstance(task, str):
+        raise io.CheckpointError(f"{checkpoint} names no task in its settings")
     success, (agent, state) = evaluate_policy(
         task, checkpoint, config.episodes, config.seed, policy=config.policy
     )
@@ -74,4 +79,4 @@ def main(config: EvaluateConfig) -> dict:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(EvaluateConfig))
+    cli.run(main, EvaluateConfig)

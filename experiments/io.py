@@ -1,56 +1,112 @@
 """Run directories, metrics logs and checkpoints.
 
-A checkpoint is one pickle of NumPy arrays and plain values with a format tag, written to a
-temporary file and renamed, so an interruption never leaves a half-written checkpoint.
-Loading checks the tag and compares every array's shape with the run's own template, so a
-corrupt or mismatched file gives a clear `CheckpointError`.
+Checkpoints use the project's one format (`agents.checkpoint`: arrays in an `.npz` and a JSON
+manifest, written atomically, read without running code). A run directory is inspected before
+a run starts and touched only once the run is known to be able to start (`inspect_run_dir`,
+then `open_run_dir`). `metrics.jsonl` is appended one whole line at a time; a torn last line
+(a kill mid-write) is dropped with a warning, and rewrites go through a temporary file.
 """
 
 import json
 import os
 import pathlib
-import pickle
 import shutil
-from typing import Any
+import warnings
+from typing import Any, Literal
 
 import jax
 import numpy as np
 
-FORMAT = "cvae-her-checkpoint/1"
+from agents.checkpoint import CheckpointError, SavedTree, fault_here, kill_self, restore_like  # noqa: F401 (re-exported)
+from agents.checkpoint import load as _load
+from agents.checkpoint import save as _save
 
-
-class CheckpointError(RuntimeError):
-    """A checkpoint could not be read or does not fit this run."""
+LATEST, BEST, CVAE = "latest.npz", "best.npz", "cvae.npz"
+# What `latest.npz` must hold to resume a run.
+RESUME_KEYS = (
+    "config",
+    "epoch",
+    "env_steps",
+    "elapsed",
+    "state",
+    "best_success",
+    "replay_episodes",
+    "replay_size",
+    "replay_insert_index",
+    "act_key",
+    "train_env_random_state",
+    "eval_env_random_state",
+)
 
 
 class RunDirectoryExistsError(FileExistsError):
     """The run directory exists and neither --overwrite nor --resume was given."""
 
 
-def prepare_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> bool:
-    """Creates the run directory; returns True when an existing run is to be resumed.
+RunStart = Literal["new", "resume", "replace"]
+
+
+def inspect_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> RunStart:
+    """Decides how a run starts in `run_dir`, touching nothing.
+
+    Returns:
+        "resume" (continue its latest checkpoint), "replace" (delete what is there first:
+        --overwrite, or a directory that holds no finished epoch) or "new".
 
     Raises:
-        RunDirectoryExistsError: it exists and neither flag allows touching it.
-        CheckpointError: --resume on a directory without a checkpoint.
+        RunDirectoryExistsError: it holds a run and neither flag allows touching it.
+        CheckpointError: --resume where there is nothing to resume.
     """
     run_dir = pathlib.Path(run_dir)
-    if run_dir.exists() and any(run_dir.iterdir()):
-        if overwrite:
-            shutil.rmtree(run_dir)
-        elif resume:
-            if not (run_dir / "checkpoints" / "latest.pkl").exists():
-                raise CheckpointError(f"--resume: no checkpoint in {run_dir / 'checkpoints'}")
-            return True
-        else:
-            raise RunDirectoryExistsError(
-                f"run directory {run_dir} exists; pass --resume to continue it or --overwrite "
-                "to replace it"
+    if not run_dir.exists():
+        if resume:
+            raise CheckpointError(f"--resume: {run_dir} does not exist")
+        return "new"
+    if not run_dir.is_dir():
+        raise RunDirectoryExistsError(f"run directory {run_dir} is a file")
+    checkpoints = run_dir / "checkpoints"
+    has_checkpoint = (checkpoints / LATEST).exists()
+    old_checkpoint = (checkpoints / "latest.pkl").exists()
+    metrics = run_dir / "metrics.jsonl"
+    has_metrics = metrics.exists() and metrics.stat().st_size > 0
+    if not (has_checkpoint or old_checkpoint or has_metrics):
+        # Only config.json or temporary files: a run that failed before its first epoch ended.
+        return "replace" if any(run_dir.iterdir()) else "new"
+    if overwrite:
+        return "replace"
+    if resume:
+        if has_checkpoint:
+            return "resume"
+        if old_checkpoint:
+            raise CheckpointError(
+                f"--resume: {checkpoints / 'latest.pkl'} is a checkpoint of format 1 (a pickle); "
+                "convert it first: python -m experiments.convert_checkpoint "
+                f"{checkpoints / 'latest.pkl'}"
             )
-    elif resume:
-        raise CheckpointError(f"--resume: {run_dir} does not exist")
+        raise CheckpointError(f"--resume: no checkpoint in {checkpoints} (only metrics are kept)")
+    raise RunDirectoryExistsError(
+        f"run directory {run_dir} exists; pass --resume to continue it or --overwrite to replace it"
+    )
+
+
+def open_run_dir(run_dir: pathlib.Path, start: RunStart) -> None:
+    """Prepares `run_dir` for a run that `inspect_run_dir` allowed and that can now start."""
+    run_dir = pathlib.Path(run_dir)
+    if start == "replace" and run_dir.exists():
+        shutil.rmtree(run_dir)
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
-    return False
+
+
+def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:
+    """Writes `text` to a temporary file, fsyncs it and renames it over `path`."""
+    path = pathlib.Path(path)
+    temporary = path.with_name(path.name + ".tmp")
+    with open(temporary, "w") as file:
+        file.write(text)
+        file.flush()
+        os.fsync(file.fileno())
+    os.replace(temporary, path)
+    return path
 
 
 def to_numpy(tree):
@@ -59,81 +115,62 @@ def to_numpy(tree):
 
 
 def save_checkpoint(path: pathlib.Path, payload: dict[str, Any]) -> pathlib.Path:
-    """Writes `payload` (pytrees of arrays and plain values) atomically."""
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    temporary = path.with_suffix(".tmp")
-    with open(temporary, "wb") as file:
-        pickle.dump({"format": FORMAT, **to_numpy(payload)}, file, protocol=5)
-    os.replace(temporary, path)
-    return path
+    """Writes a run checkpoint (pytrees of arrays and plain values) atomically."""
+    return _save(path, payload, kind="run")
 
 
-def load_checkpoint(path: pathlib.Path) -> dict[str, Any]:
-    """Reads a checkpoint.
+def load_checkpoint(path: pathlib.Path, required=("config", "state")) -> dict[str, Any]:
+    """Reads a run checkpoint; pytrees come back as `SavedTree`s (see `restore_like`).
 
     Raises:
-        CheckpointError: missing, unreadable (corrupt) or not a checkpoint of this project.
+        CheckpointError: missing, a format-1 pickle, corrupt, a CVAE checkpoint, or lacking
+            one of `required`.
     """
-    path = pathlib.Path(path)
-    if not path.exists():
-        raise CheckpointError(f"checkpoint {path} does not exist")
-    try:
-        with open(path, "rb") as file:
-            payload = pickle.load(file)
-    except Exception as error:  # pickle raises many types on corrupt input
-        raise CheckpointError(f"checkpoint {path} is corrupt: {error!r}") from None
-    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
-        raise CheckpointError(f"{path} is not a {FORMAT} file")
-    if isinstance(payload.get("config"), dict):
-        # Checkpoints of the first version stored every setting as a 0-d NumPy array.
-        payload["config"] = jax.tree.map(_plain, payload["config"])
-    return payload
+    return _load(path, kind="run", required=required)
 
 
-def restore_like(template, saved, what: str):
-    """Returns `saved` as arrays shaped like `template`, or raises CheckpointError."""
-    template_leaves, treedef = jax.tree.flatten(template)
-    try:
-        saved_leaves = treedef.flatten_up_to(saved)
-    except (ValueError, TypeError) as error:
-        raise CheckpointError(f"checkpoint {what} has another structure: {error}") from None
-    restored = []
-    for index, (expected, value) in enumerate(zip(template_leaves, saved_leaves)):
-        value = np.asarray(value)
-        if value.shape != np.shape(expected):
-            raise CheckpointError(
-                f"checkpoint {what} leaf {index} has shape {value.shape}, this run expects "
-                f"{np.shape(expected)} (another task or network size?)"
-            )
-        restored.append(jax.numpy.asarray(value, dtype=np.asarray(expected).dtype))
-    return jax.tree.unflatten(treedef, restored)
-
-
-def resolve_checkpoint(path: pathlib.Path, name: str = "best.pkl") -> pathlib.Path:
+def resolve_checkpoint(path: pathlib.Path, name: str = BEST) -> pathlib.Path:
     """A checkpoint file from a file path or a run directory (its `checkpoints/<name>`)."""
     path = pathlib.Path(path)
     if path.is_dir():
         for candidate in (path / "checkpoints" / name, path / name):
             if candidate.exists():
                 return candidate
+        old = path / "checkpoints" / pathlib.Path(name).with_suffix(".pkl").name
+        if old.exists():
+            return old  # load_checkpoint refuses it with the conversion command
         raise CheckpointError(f"no checkpoint {name} under {path}")
     return path
 
 
 class MetricsLog:
-    """Appends one JSON object per line to metrics.jsonl."""
+    """Appends one JSON object per line to metrics.jsonl, each line in one write."""
 
-    def __init__(self, path: pathlib.Path, keep_until_epoch: int | None = None):
+    def __init__(self, path: pathlib.Path):
         self.path = pathlib.Path(path)
-        if keep_until_epoch is not None and self.path.exists():
-            # Resuming: drop records written after the checkpoint we continue from.
-            kept = [r for r in read_metrics(self.path) if r.get("epoch", -1) <= keep_until_epoch]
-            self.path.write_text("".join(json.dumps(r) + "\n" for r in kept))
+
+    def truncate(self, records: list[dict]) -> None:
+        """Replaces the file by `records` (a resumed run's, up to its checkpoint) atomically."""
+        write_text_atomic(self.path, "".join(_line(record) for record in records))
 
     def write(self, record: dict) -> None:
-        with open(self.path, "a") as file:
-            file.write(json.dumps({k: _plain(v) for k, v in record.items()}) + "\n")
+        data = _line(record).encode()
+        descriptor = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+        try:
+            if fault_here("metrics"):
+                os.write(descriptor, data[: len(data) // 2])
+                os.fsync(descriptor)
+                kill_self()
+            written = os.write(descriptor, data)
+            if written != len(data):  # a full disk: say so rather than leave half a line
+                raise OSError(f"{self.path}: wrote {written} of {len(data)} bytes")
+            os.fsync(descriptor)
+        finally:
+            os.close(descriptor)
+
+
+def _line(record: dict) -> str:
+    return json.dumps({key: _plain(value) for key, value in record.items()}) + "\n"
 
 
 def _plain(value):
@@ -143,10 +180,37 @@ def _plain(value):
 
 
 def read_metrics(path: pathlib.Path) -> list[dict]:
+    """The records of a metrics.jsonl (or of a run directory's).
+
+    A torn last line (a write cut short) is dropped with a warning.
+
+    Raises:
+        FileNotFoundError: no such file.
+        ValueError: a damaged line before the last, naming the file and the line.
+    """
     path = pathlib.Path(path)
     if path.is_dir():
         path = path / "metrics.jsonl"
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    if not path.exists():
+        raise FileNotFoundError(f"no metrics file {path}")
+    lines = path.read_text(errors="replace").split("\n")
+    records = []
+    for number, line in enumerate(lines, start=1):
+        if not line.strip():
+            continue
+        try:
+            record = json.loads(line)
+            if not isinstance(record, dict):
+                raise ValueError("not a JSON object")
+        except ValueError as error:
+            if number == len(lines):  # no newline after it: the write was cut short
+                warnings.warn(
+                    f"{path}: dropped a torn last line ({len(line)} characters)", stacklevel=2
+                )
+                break
+            raise ValueError(f"{path}, line {number}: not a metrics record ({error})") from None
+        records.append(record)
+    return records
 
 
 def reached_stop(record: dict, stop_at_success: float | None) -> bool:

@@ -21,12 +21,12 @@ from typing import Literal
 import jax
 import jax.numpy as jnp
 import numpy as np
-import tyro
 
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.types import Episodes
+from experiments import cli
 from experiments.loop import Agent
 from tasks.common.goals import GoalSpec, position_goal_fns
 
@@ -152,4 +152,4 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(LearnerThroughputConfig))
+    cli.run(main, LearnerThroughputConfig)

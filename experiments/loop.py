@@ -19,7 +19,13 @@ from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import PolicyParams, TrainingState, make_learner, policy_params
 from agents.types import Episodes
 from experiments import io
-from experiments.config import TASK_SETTINGS, TrainConfig, env_kwargs, to_dict
+from experiments.config import (
+    DEFAULT_CYCLES,
+    RESUME_MAY_CHANGE,
+    TrainConfig,
+    env_kwargs,
+    to_dict,
+)
 from tasks.batched import BatchedGoalEnv
 from tasks.common.goals import GoalSpec
 
@@ -125,19 +131,21 @@ def collect(env: BatchedGoalEnv, agent: Agent, params: PolicyParams, key, explor
 def _replay_payload(replay: replay_lib.ReplayState) -> dict:
     size = int(replay.size)
     return {
-        "episodes": jax.tree.map(lambda x: np.asarray(x[:size]), replay.episodes),
-        "size": size,
-        "insert_index": int(replay.insert_index),
+        "replay_episodes": jax.tree.map(lambda x: np.asarray(x[:size]), replay.episodes),
+        "replay_size": size,
+        "replay_insert_index": int(replay.insert_index),
     }
 
 
 def _restore_replay(empty: replay_lib.ReplayState, saved: dict) -> replay_lib.ReplayState:
-    size = int(saved["size"])
+    size = saved["replay_size"]
+    if not isinstance(size, int) or not 0 <= size <= empty.episodes.action.shape[0]:
+        raise io.CheckpointError(f"checkpoint replay size {size!r} does not fit this replay")
     template = jax.tree.map(lambda x: x[:size], empty.episodes)
-    stored = io.restore_like(template, saved["episodes"], "replay")
+    stored = io.restore_like(template, saved["replay_episodes"], "replay")
     episodes = jax.tree.map(lambda full, x: full.at[:size].set(x), empty.episodes, stored)
     return replay_lib.ReplayState(
-        episodes, jnp.asarray(size, jnp.int32), jnp.asarray(saved["insert_index"], jnp.int32)
+        episodes, jnp.asarray(size, jnp.int32), jnp.asarray(saved["replay_insert_index"], jnp.int32)
     )
 
 
@@ -155,8 +163,24 @@ def load_policy_into(state: TrainingState, path: pathlib.Path) -> TrainingState:
     )
 
 
+def _random_state(saved, what: str):
+    """A NumPy `RandomState.get_state()` tuple from a checkpoint, checked."""
+    if not (
+        isinstance(saved, tuple)
+        and len(saved) == 5
+        and saved[0] == "MT19937"
+        and isinstance(saved[1], np.ndarray)
+        and saved[1].shape == (624,)
+    ):
+        raise io.CheckpointError(f"checkpoint {what} is not a random state")
+    return saved
+
+
 def train(config: TrainConfig, progress: bool = True) -> dict:
     """Runs (or resumes) a training run and writes its outputs under `config.run_dir`.
+
+    Everything is checked before the run directory is touched: the settings, the task, the
+    checkpoints to resume or start from. Only then is an `--overwrite`n run deleted.
 
     Returns:
         A summary: final and best evaluation success, env steps, wall-clock, paths.
@@ -166,7 +190,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     """
     config.validate()
     run_dir = config.run_dir
-    resuming = io.prepare_run_dir(run_dir, overwrite=config.overwrite, resume=config.resume)
+    start = io.inspect_run_dir(run_dir, overwrite=config.overwrite, resume=config.resume)
     config_dict = to_dict(config)
 
     train_env = BatchedGoalEnv(
@@ -197,24 +221,44 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         capacity, spec.episode_length, spec.observation_dim, spec.goal_dim, spec.action_dim
     )
     start_epoch, env_steps, elapsed, best_success = 0, 0, 0.0, -1.0
-    if resuming:
-        payload = io.load_checkpoint(run_dir / "checkpoints" / "latest.pkl")
-        _check_resumable(payload.get("config", {}), config_dict)
+    kept_records = []
+    if start == "resume":
+        latest = run_dir / "checkpoints" / io.LATEST
+        payload = io.load_checkpoint(latest, required=io.RESUME_KEYS)
+        check_resumable(payload["config"], config)
         state = io.restore_like(state, payload["state"], "training state")
-        replay = _restore_replay(replay, payload["replay"])
-        act_key = jnp.asarray(payload["act_key"], jnp.uint32)
-        train_env.random_state.set_state(payload["train_env_random_state"])
-        eval_env.random_state.set_state(payload["eval_env_random_state"])
+        replay = _restore_replay(replay, payload)
+        act_key = io.restore_like(act_key, payload["act_key"], "act_key")
+        train_random = _random_state(payload["train_env_random_state"], "train_env_random_state")
+        eval_random = _random_state(payload["eval_env_random_state"], "eval_env_random_state")
+        train_env.random_state.set_state(train_random)
+        eval_env.random_state.set_state(eval_random)
         start_epoch = int(payload["epoch"]) + 1
         env_steps, elapsed = int(payload["env_steps"]), float(payload["elapsed"])
         best_success = float(payload["best_success"])
-    elif config.init_from is not None:
-        state = load_policy_into(state, config.init_from)
-    if not resuming and config.agent.cvae.init_from:
-        state = load_cvae_into(state, agent, config.agent.cvae.init_from)
+        # The metrics up to the checkpoint's epoch: a kill may have come before or after the
+        # epoch's line was written, so that line is taken from the checkpoint itself.
+        metrics_path = run_dir / "metrics.jsonl"
+        before = io.read_metrics(metrics_path) if metrics_path.exists() else []
+        kept_records = [r for r in before if r.get("epoch", -1) < payload["epoch"]]
+        if "record" in payload:
+            kept_records.append(payload["record"])
+        else:  # converted from format 1, which wrote the line before the checkpoint
+            kept_records += [r for r in before if r.get("epoch", -1) == payload["epoch"]]
+    else:
+        if config.init_from is not None:
+            state = load_policy_into(state, config.init_from)
+        if config.agent.cvae.init_from:
+            state = load_cvae_into(state, agent, config.agent.cvae.init_from)
+
+    # Everything checked: only now is the directory touched.
+    if start == "replace":
+        print(f"replacing {run_dir}", flush=True)
+    io.open_run_dir(run_dir, start)
     # The settings the run goes on with; a resumed one may carry a longer budget or another target.
-    (run_dir / "config.json").write_text(json.dumps(config_dict, indent=2))
-    log = io.MetricsLog(run_dir / "metrics.jsonl", keep_until_epoch=start_epoch - 1)
+    io.write_text_atomic(run_dir / "config.json", json.dumps(config_dict, indent=2))
+    log = io.MetricsLog(run_dir / "metrics.jsonl")
+    log.truncate(kept_records)
 
     episode_steps = config.num_envs * spec.episode_length
     epochs = range(start_epoch, config.epochs)
@@ -225,7 +269,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         initial=start_epoch,
         total=config.epochs,
     )
-    record = {}
+    record = kept_records[-1] if kept_records else {}
     for epoch in bar:
         epoch_start = time.perf_counter()
         cycle_metrics, train_success = [], []
@@ -253,7 +297,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             "time/env_steps_per_second": config.cycles * episode_steps / epoch_seconds,
             **metrics,
         }
-        log.write(record)
+        record = {key: io._plain(value) for key, value in record.items()}
         payload = {
             "config": config_dict,
             "epoch": epoch,
@@ -264,18 +308,21 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         }
         if record["eval/success_rate"] >= best_success:
             best_success = record["eval/success_rate"]
-            io.save_checkpoint(run_dir / "checkpoints" / "best.pkl", payload)
+            io.save_checkpoint(run_dir / "checkpoints" / io.BEST, payload)
         io.save_checkpoint(
-            run_dir / "checkpoints" / "latest.pkl",
+            run_dir / "checkpoints" / io.LATEST,
             {
                 **payload,
                 "best_success": best_success,
-                "replay": _replay_payload(replay),
+                "record": record,
+                **_replay_payload(replay),
                 "act_key": np.asarray(act_key),
                 "train_env_random_state": train_env.random_state.get_state(),
                 "eval_env_random_state": eval_env.random_state.get_state(),
             },
         )
+        # After the checkpoint: a resume takes this epoch's line from the checkpoint.
+        log.write(record)
         bar.set_postfix(
             success=f"{record['eval/success_rate']:.2f}",
             steps=env_steps,
@@ -301,7 +348,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
 
 
 def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
-    """Replaces the run's CVAE with one saved by another run (`cvae.pkl` or its run dir).
+    """Replaces the run's CVAE with one saved by another run (`cvae.npz` or its run dir).
 
     The CVAE keeps the normaliser statistics of the run that trained it: its conditions are
     built with them (the new run's own statistics start afresh and describe other data).
@@ -312,7 +359,7 @@ def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
         raise ValueError("agent.cvae.init_from needs --agent.cvae.enabled")
     path = pathlib.Path(path)
     if path.is_dir():
-        path = path / "checkpoints" / "cvae.pkl"
+        path = path / "checkpoints" / io.CVAE
     cvae_state, normalizer = load_cvae(path, agent.learner.cvae)
     if normalizer is None:
         raise ValueError(f"CVAE {path} was saved without its normaliser statistics")
@@ -332,7 +379,7 @@ def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
         if normalizer is None:
             normalizer = (state.observation_stats, state.goal_stats)
         path = save_cvae(
-            config.run_dir / "checkpoints" / "cvae.pkl",
+            config.run_dir / "checkpoints" / io.CVAE,
             state.cvae_state,
             agent.learner.cvae,
             normalizer,
@@ -387,21 +434,31 @@ def evaluate_policy(
     return float(np.mean(success, dtype=np.float64)), (agent, state)
 
 
-def _check_resumable(saved_config: dict, config_dict: dict) -> None:
+def check_resumable(saved_config: dict, config: TrainConfig) -> None:
     """Raises CheckpointError naming each setting of a resumed run that differs from its
-    checkpoint's. Settings added since the checkpoint was written count as their defaults."""
-    saved_config = {**TASK_SETTINGS, **saved_config}
-    if isinstance(saved_config.get("agent"), dict):
-        try:
-            saved_config["agent"] = to_dict(DDPGConfig(**_agent_kwargs(saved_config["agent"])))
-        except TypeError as error:
-            raise io.CheckpointError(
-                f"--resume: the checkpoint's agent settings are not this version's: {error}"
-            ) from None
-    keys = ("task", "num_envs", "eval_episodes", "agent", "seed", *TASK_SETTINGS)
+    checkpoint's. Every setting is compared except `RESUME_MAY_CHANGE` (budgets, outputs,
+    starting points already used); settings added since the checkpoint count as defaults."""
+    if not isinstance(saved_config, dict):
+        raise io.CheckpointError("--resume: the checkpoint holds no settings")
+    defaults = to_dict(TrainConfig(task=str(saved_config.get("task", "fetch_reach"))))
+    saved = {**defaults, **saved_config}
+    try:
+        saved["agent"] = to_dict(DDPGConfig(**_agent_kwargs(saved["agent"])))
+    except (TypeError, AttributeError) as error:
+        raise io.CheckpointError(
+            f"--resume: the checkpoint's agent settings are not this version's: {error}"
+        ) from None
+    current = to_dict(config)
+    # The published default schedule is the same as naming it.
+    for entry in (saved, current):
+        cycles = entry["cycles_per_epoch"]
+        entry["cycles_per_epoch"] = cycles or DEFAULT_CYCLES.get(entry["task"], 50)
     differences = []
-    for key in keys:
-        differences += _differences(saved_config.get(key), config_dict.get(key), key)
+    for key in sorted(set(saved) | set(current)):
+        if key in RESUME_MAY_CHANGE:
+            continue
+        differences += _differences(saved.get(key), current.get(key), key)
+    differences = [line for line in differences if line.split(" ")[0] not in RESUME_MAY_CHANGE]
     if differences:
         raise io.CheckpointError(
             "--resume: this run's settings differ from its checkpoint's: " + "; ".join(differences)

@@ -13,10 +13,11 @@ import pathlib
 
 import matplotlib
 
+from experiments import cli
+
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import tyro  # noqa: E402
 
 from experiments.io import reached_stop, read_metrics  # noqa: E402
 
@@ -87,6 +88,8 @@ def plot_runs(
     drawn on [0, 1] unless `ymax` sets the top of the y axis (any metric)."""
     if ymax is not None and not ymax > 0:
         raise ValueError(f"ymax must be a positive number, got {ymax}")
+    if labels and len(labels) != len(paths):
+        raise ValueError(f"{len(labels)} labels for {len(paths)} paths; give one label per path")
     figure, axes = plt.subplots(1, 2, figsize=(11, 4))
     for index, path in enumerate(paths):
         per_seed = curves(path, metric)
@@ -159,4 +162,4 @@ def main(config: PlotConfig) -> pathlib.Path:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(PlotConfig))
+    cli.run(main, PlotConfig)

@@ -8,9 +8,9 @@ import pathlib
 from typing import Literal
 
 import numpy as np
-import tyro
 
 import tasks  # sets MUJOCO_GL=egl unless set, before dm_control loads
+from experiments import cli
 from experiments.rendering import (  # noqa: F401  (re-exported for callers)
     check_rendering,
     write_png,
@@ -60,6 +60,10 @@ def render_episodes(
         raise ValueError(f"frame size {config.width}x{config.height} is too small")
     env = GoalEnv(tasks.load(config.task, seed=config.seed, **(task_kwargs or {})))
     camera = config.camera or env.task.video_camera
+    model = env.physics.model
+    cameras = [model.id2name(index, "camera") for index in range(model.ncam)]
+    if camera not in cameras:
+        raise ValueError(f"no camera {camera!r} in {config.task}; its cameras: {cameras}")
     rng = np.random.default_rng(config.seed)
     if policy is None:
         if config.policy == "scripted":
@@ -95,4 +99,4 @@ def main(config: RenderConfig) -> pathlib.Path:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(RenderConfig))
+    cli.run(main, RenderConfig)

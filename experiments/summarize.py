@@ -11,8 +11,8 @@ import dataclasses
 import pathlib
 
 import numpy as np
-import tyro
 
+from experiments import cli
 from experiments.io import read_metrics
 from experiments.plot import _runs
 
@@ -42,6 +42,10 @@ def _spread(values, fmt):
 def summarize(path: pathlib.Path, thresholds=(0.5, 0.9), max_steps: int | None = None) -> dict:
     runs = _runs(path)
     per_seed = [read_metrics(run) for run in runs]
+    for run, records in zip(runs, per_seed):
+        if not any("eval/success_rate" in record for record in records):
+            raise ValueError(f"{run / 'metrics.jsonl'} holds no evaluation yet")
+    per_seed = [[r for r in records if "eval/success_rate" in r] for records in per_seed]
     if max_steps is not None:
         per_seed = [[r for r in records if r["env_steps"] <= max_steps] for records in per_seed]
         if any(not records for records in per_seed):
@@ -103,4 +107,4 @@ def main(config: SummarizeConfig) -> str:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(SummarizeConfig))
+    cli.run(main, SummarizeConfig)

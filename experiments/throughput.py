@@ -17,9 +17,9 @@ import time
 import mujoco
 import mujoco.batch
 import numpy as np
-import tyro
 
 import tasks
+from experiments import cli
 from tasks.adapter import GoalEnv
 from tasks.batched import KERNEL_FIELDS, BatchedGoalEnv, BatchFields
 
@@ -186,4 +186,4 @@ def main(config: ThroughputConfig) -> dict:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(ThroughputConfig))
+    cli.run(main, ThroughputConfig)

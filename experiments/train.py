@@ -6,8 +6,7 @@ Every setting is a flag (`--help` lists them with their help lines); the run is 
 
 import json
 
-import tyro
-
+from experiments import cli
 from experiments.config import TrainConfig
 from experiments.loop import train
 
@@ -19,4 +18,4 @@ def main(config: TrainConfig) -> dict:
 
 
 if __name__ == "__main__":
-    main(tyro.cli(TrainConfig))
+    cli.run(main, TrainConfig)

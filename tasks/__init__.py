@@ -11,6 +11,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 if os.environ["MUJOCO_GL"] == "egl":
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
+import numpy as np  # noqa: E402
 from dm_control import composer  # noqa: E402
 
 from tasks import fetch, hand  # noqa: E402, F401  (register the tasks)
@@ -43,8 +44,14 @@ def load(name: str, seed: int | None = None, **kwargs) -> composer.Environment:
         **kwargs: task settings, e.g. `reward_type="dense"` or `prop=MyProp()`.
 
     Raises:
-        ValueError: unknown name (the message lists close matches) or a bad setting.
+        ValueError: unknown name (the message lists close matches), a bad seed or setting.
     """
+    if not (
+        seed is None
+        or isinstance(seed, np.random.RandomState)
+        or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0)
+    ):
+        raise ValueError(f"seed must be None or a non-negative integer, got {seed!r}")
     task = make_task(name, **kwargs)
     return composer.Environment(
         task,

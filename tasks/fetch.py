@@ -16,7 +16,7 @@ from tasks.base import GoalTask
 from tasks.common import kernels, registry
 from tasks.common.goals import GoalSpec, position_goal_fns
 from tasks.entities.arenas import TableArena
-from tasks.entities.props import Block, Puck, TargetMarker
+from tasks.entities.props import Block, Puck, TargetMarker, check_prop
 from tasks.entities.robots import Fetch
 
 # Mocap weld between the gripper and its target (robot-facts A2).
@@ -139,8 +139,8 @@ class FetchTask(GoalTask):
             )
         if prop is not None and not has_object:
             raise ValueError("prop= was given to a task without an object (has_object=False)")
-        if prop is not None and not isinstance(prop, composer.Entity):
-            raise ValueError(f"prop must be a composer.Entity, got {type(prop).__name__}")
+        if prop is not None:
+            check_prop(prop, "the Fetch task")
 
         self._workspace = workspace
         self._block_gripper = block_gripper
@@ -317,8 +317,10 @@ class FetchTask(GoalTask):
         if self._prop is not None:
             # Drop the object from just above the table, well clear of the gripper.
             body = layout.object_body
-            in_object = model.body_rootid[model.geom_bodyid] == body
-            radius = float(np.max(model.geom_rbound[in_object])) if in_object.any() else 0.05
+            # check_prop made sure the object has a geom that collides: rest it on those.
+            colliding = (model.geom_contype != 0) | (model.geom_conaffinity != 0)
+            in_object = (model.body_rootid[model.geom_bodyid] == body) & colliding
+            radius = float(np.max(model.geom_rbound[in_object]))
             adr = self._object_qposadr
             data.qpos[adr : adr + 3] = (
                 gripper_target[0],

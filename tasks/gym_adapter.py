@@ -47,6 +47,7 @@ class GymGoalEnv(gym.Env):
         )
         self.action_space = spaces.Box(-1.0, 1.0, (spec.action_dim,), np.float32)
         self._steps = 0
+        self._needs_reset = True
 
     @staticmethod
     def _dict(goal_observation):
@@ -62,24 +63,60 @@ class GymGoalEnv(gym.Env):
             self._env = GoalEnv(tasks.load(self._name, seed=seed, **self._task_kwargs))
         timestep = self._env.reset()
         self._steps = 0
+        self._needs_reset = False
         return self._dict(timestep.observation), {"is_success": self._env.is_success}
 
     def step(self, action):
+        """One control step.
+
+        Raises:
+            gymnasium.error.ResetNeeded: before the first `reset` or after truncation.
+            ValueError: a bad action (shape, NaN, complex).
+        """
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(
+                "call reset() before step(): "
+                + ("the episode was truncated" if self._steps else "no episode has begun")
+            )
         timestep = self._env.step(action)
         self._steps += 1
         truncated = bool(timestep.last())
+        self._needs_reset = truncated
         info = {"is_success": self._env.is_success}
         return self._dict(timestep.observation), float(timestep.reward), False, truncated, info
 
     def compute_reward(self, achieved_goal, desired_goal, info=None):
-        """Rewards `[...]` for goals `[..., goal_dim]`; `info` is accepted and ignored."""
+        """Rewards `[...]` for goals `[..., goal_dim]`; `info` is accepted and ignored.
+
+        Raises:
+            ValueError: goals whose last axis is not `goal_dim`, or shapes that do not broadcast.
+        """
+        achieved_goal, desired_goal = self._check_goals(achieved_goal, desired_goal)
         return np.asarray(self._spec.reward_fn(achieved_goal, desired_goal), np.float64)
 
+    def _check_goals(self, achieved_goal, desired_goal):
+        achieved_goal = np.asarray(achieved_goal, np.float64)
+        desired_goal = np.asarray(desired_goal, np.float64)
+        dim = self._spec.goal_dim
+        for name, goal in (("achieved_goal", achieved_goal), ("desired_goal", desired_goal)):
+            if goal.ndim == 0 or goal.shape[-1] != dim:
+                raise ValueError(f"{name} has shape {goal.shape}; goals are [..., {dim}]")
+        try:
+            np.broadcast_shapes(achieved_goal.shape, desired_goal.shape)
+        except ValueError:
+            raise ValueError(
+                f"achieved_goal {achieved_goal.shape} and desired_goal {desired_goal.shape} "
+                "do not broadcast"
+            ) from None
+        return achieved_goal, desired_goal
+
     def compute_terminated(self, achieved_goal, desired_goal, info=None):
-        return np.zeros(np.shape(achieved_goal)[:-1], dtype=bool)
+        achieved_goal, _ = self._check_goals(achieved_goal, desired_goal)
+        return np.zeros(achieved_goal.shape[:-1], dtype=bool)
 
     def compute_truncated(self, achieved_goal, desired_goal, info=None):
-        return np.zeros(np.shape(achieved_goal)[:-1], dtype=bool)
+        achieved_goal, _ = self._check_goals(achieved_goal, desired_goal)
+        return np.zeros(achieved_goal.shape[:-1], dtype=bool)
 
     def render(self):
         if self.render_mode == "rgb_array":

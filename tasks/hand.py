@@ -17,7 +17,7 @@ from tasks.base import GoalTask
 from tasks.common import kernels, registry
 from tasks.common.assets import asset_path
 from tasks.common.goals import GoalSpec, pose_goal_fns, position_goal_fns
-from tasks.entities.props import TargetMarker, hand_object
+from tasks.entities.props import TargetMarker, check_prop, hand_object
 from tasks.entities.robots import FINGERTIPS, ShadowHand
 
 MOUNT_POS = (1.0, 1.25, 0.15)
@@ -229,8 +229,8 @@ class HandManipulateTask(_HandTaskBase):
             raise ValueError(f"target_position must be random or ignore, got {target_position!r}")
         if target_rotation not in ("z", "parallel", "xyz"):
             raise ValueError(f"target_rotation must be z, parallel or xyz, got {target_rotation!r}")
-        if prop is not None and not isinstance(prop, composer.Entity):
-            raise ValueError(f"prop must be a composer.Entity, got {type(prop).__name__}")
+        if prop is not None:
+            check_prop(prop, f"hand_{object_kind}")
         super().__init__(
             episode_length=episode_length,
             relative_control=relative_control,

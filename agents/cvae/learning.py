@@ -7,20 +7,18 @@ be carried into another (other goal settings, another task with the same sizes).
 
 import dataclasses
 import pathlib
-import pickle
 from collections.abc import Callable
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 import optax
 
+from agents import checkpoint
 from agents.cvae import losses
 from agents.cvae.config import CVAEConfig
 from agents.cvae.networks import make_cvae_networks
 
-CVAE_FORMAT = "cvae-her-cvae/1"
 # Conditions per training batch used for the running mean of the sampled-action variance.
 VARIANCE_SUBSET = 64
 
@@ -123,46 +121,36 @@ def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
 
 
 def save_cvae(path: pathlib.Path, state: CVAEState, cvae: CVAE, normalizer=None) -> pathlib.Path:
-    """Writes a CVAE alone (with the normaliser statistics its conditions were built with)."""
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Writes a CVAE alone (with the normaliser statistics its conditions were built with) as
+    a checkpoint of kind "cvae" (`agents.checkpoint`)."""
     payload = {
-        "format": CVAE_FORMAT,
         "config": dataclasses.asdict(cvae.config),
         "condition_dim": cvae.condition_dim,
         "action_dim": cvae.action_dim,
-        "state": jax.tree.map(np.asarray, state),
-        "normalizer": None if normalizer is None else jax.tree.map(np.asarray, normalizer),
+        "state": checkpoint.as_tree(state),
+        "normalizer": None if normalizer is None else checkpoint.as_tree(normalizer),
     }
-    temporary = path.with_suffix(".tmp")
-    temporary.write_bytes(pickle.dumps(payload, protocol=5))
-    temporary.replace(path)
-    return path
+    return checkpoint.save(path, payload, kind="cvae")
 
 
 def load_cvae(path: pathlib.Path, cvae: CVAE) -> tuple[CVAEState, object]:
     """Reads a CVAE saved by `save_cvae` into the shapes of `cvae`.
 
+    Returns:
+        The CVAE state and the saved normaliser statistics (a `SavedTree`, or None).
+
     Raises:
-        ValueError: the file is missing, corrupt, or its sizes differ from `cvae`'s.
+        CheckpointError: the file is missing, corrupt, not a CVAE, or its sizes differ.
     """
-    path = pathlib.Path(path)
-    try:
-        payload = pickle.loads(path.read_bytes())
-    except Exception as error:
-        raise ValueError(f"cannot read CVAE checkpoint {path}: {error!r}") from None
-    if not isinstance(payload, dict) or payload.get("format") != CVAE_FORMAT:
-        raise ValueError(f"{path} is not a CVAE checkpoint ({CVAE_FORMAT})")
-    if (payload["condition_dim"], payload["action_dim"]) != (cvae.condition_dim, cvae.action_dim):
-        raise ValueError(
-            f"CVAE {path} was trained on conditions {payload['condition_dim']} / actions "
-            f"{payload['action_dim']}, this run has {cvae.condition_dim} / {cvae.action_dim}"
+    payload = checkpoint.load(
+        path, kind="cvae", required=("condition_dim", "action_dim", "state", "normalizer")
+    )
+    sizes = (payload["condition_dim"], payload["action_dim"])
+    if sizes != (cvae.condition_dim, cvae.action_dim):
+        raise checkpoint.CheckpointError(
+            f"CVAE {path} was trained on conditions {sizes[0]} / actions {sizes[1]}, this run "
+            f"has {cvae.condition_dim} / {cvae.action_dim}"
         )
     template = cvae.init(jax.random.PRNGKey(0))
-    leaves, treedef = jax.tree.flatten(template)
-    saved = treedef.flatten_up_to(payload["state"])
-    for expected, value in zip(leaves, saved):
-        if np.shape(value) != np.shape(expected):
-            raise ValueError(f"CVAE {path} has other layer sizes than this run's CVAE")
-    state = jax.tree.unflatten(treedef, [jnp.asarray(v) for v in saved])
+    state = checkpoint.restore_like(template, payload["state"], f"CVAE {path}")
     return state, payload["normalizer"]

@@ -31,9 +31,14 @@ def validate_action(action, action_dim: int, batch_shape: tuple[int, ...] = ()) 
         The clipped action as float64 (MuJoCo's number type).
 
     Raises:
-        ValueError: wrong shape, or any NaN or infinite entry.
+        ValueError: wrong shape, not numbers, complex, or any NaN or infinite entry.
     """
-    array = np.asarray(action, dtype=np.float64)
+    if np.iscomplexobj(action):
+        raise ValueError("action is complex; actions are real numbers in [-1, 1]")
+    try:
+        array = np.asarray(action, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ValueError(f"action must be an array of numbers, got {action!r:.80}") from None
     expected = tuple(batch_shape) + (action_dim,)
     if array.shape != expected:
         raise ValueError(f"action has shape {array.shape}, expected {expected}")

@@ -188,3 +188,44 @@ def hand_object(kind: str, visual_only: bool = False) -> composer.Entity:
     for key, value in collide.items():
         setattr(prop.geom, key, value)
     return prop
+
+
+def _is_zero(value) -> bool:
+    return value is not None and float(value) == 0.0
+
+
+def check_prop(prop: composer.Entity, task: str) -> None:
+    """Checks that `prop` can be a task's free object, before the model is compiled.
+
+    The task gives the object its free joint, so the prop must bring no joint of its own; it
+    needs mass (a free body without it fails to compile with MuJoCo's "mass and inertia"
+    error) and a geom that collides (without one it falls through the table).
+
+    Raises:
+        ValueError: naming the prop, the task and what is wrong.
+    """
+    if not isinstance(prop, composer.Entity):
+        raise ValueError(f"prop must be a composer.Entity, got {type(prop).__name__}")
+    root = prop.mjcf_model
+    name = f"prop {root.model!r} of {task}"
+    joints = root.find_all("joint")  # freejoints included (the same namespace)
+    if joints:
+        names = [joint.name or joint.tag for joint in joints]
+        raise ValueError(
+            f"{name} has its own joint(s) {names}; the task gives its object a free joint, so "
+            "build the prop without joints"
+        )
+    geoms = root.find_all("geom")
+    massive = any(not (_is_zero(g.mass) or (g.mass is None and _is_zero(g.density))) for g in geoms)
+    inertial = any(
+        body.inertial is not None and not _is_zero(body.inertial.mass)
+        for body in root.find_all("body")
+    )
+    if not (massive or inertial):
+        raise ValueError(f"{name} has no mass: give a geom a mass or density, or a body inertial")
+    colliding = [g for g in geoms if not (_is_zero(g.contype) and _is_zero(g.conaffinity))]
+    if not colliding:
+        raise ValueError(
+            f"{name} has no geom that collides (all have contype = conaffinity = 0, or there "
+            "are no geoms): it would fall through the table"
+        )

@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from agents.checkpoint import CheckpointError
 from agents.cvae import data as cvae_data
 from agents.cvae import losses
 from agents.cvae.config import CVAEConfig
@@ -186,14 +187,14 @@ def test_data_filter_selects_exactly_the_reached_transitions():
 
 def test_cvae_checkpoint_round_trip_and_mismatch(tmp_path, bimodal_cvae):
     cvae, state = bimodal_cvae
-    path = save_cvae(tmp_path / "cvae.pkl", state, cvae)
+    path = save_cvae(tmp_path / "cvae.npz", state, cvae)
     loaded, _ = load_cvae(path, cvae)
     for a, b in zip(jax.tree.leaves(state), jax.tree.leaves(loaded)):
         np.testing.assert_array_equal(a, b)
-    with pytest.raises(ValueError, match="conditions"):
+    with pytest.raises(CheckpointError, match="conditions"):
         load_cvae(path, make_cvae(TOY, 3, 1))
-    path.write_bytes(b"not a pickle")
-    with pytest.raises(ValueError, match="cannot read"):
+    path.write_bytes(b"not a checkpoint")
+    with pytest.raises(CheckpointError, match="not a cvae-her-checkpoint"):
         load_cvae(path, cvae)
 
 
@@ -231,30 +232,21 @@ GUIDED = {
 def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     from agents.ddpg_her.config import DDPGConfig
     from experiments import io
-    from experiments.config import TrainConfig
     from experiments.loop import train
+    from tests.helpers import tiny_config
 
     cvae = CVAEConfig(hidden_sizes=(16,), exploration_samples=4, **GUIDED[name])
     agent = DDPGConfig(
         hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000, cvae=cvae
     )
-    config = TrainConfig(
-        task="fetch_reach",
-        run_root=tmp_path,
-        epochs=1,
-        cycles_per_epoch=2,
-        num_envs=2,
-        eval_episodes=2,
-        video=False,
-        agent=agent,
-    )
+    config = tiny_config(tmp_path, epochs=1, agent=agent)
     summary = train(config, progress=False)
     record = io.read_metrics(config.run_dir)[-1]
     assert np.isfinite(record["cvae/loss"])
     if cvae.kl_weight > 0:
         assert np.isfinite(record["cvae/policy_kl"]) and record["cvae/kl_weight"] >= 0
     assert summary["trace_counts"]["train_cycle"] == 1
-    assert (config.run_dir / "checkpoints" / "cvae.pkl").exists()
+    assert (config.run_dir / "checkpoints" / "cvae.npz").exists()
     if name != "cvae_only":
         return
     # The CVAE alone acts as a policy: the clipped mean of its samples, not the actor's action.
@@ -265,7 +257,7 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2, policy="cvae"))
     assert result["policy"] == "cvae" and 0.0 <= result["success_rate"] <= 1.0
     _, (agent_fns, state) = evaluate_policy(
-        "fetch_reach", config.run_dir / "checkpoints" / "latest.pkl", 1, 0
+        "fetch_reach", config.run_dir / "checkpoints" / "latest.npz", 1, 0
     )
     params, key = policy_params(state), jax.random.PRNGKey(3)
     observation = jnp.zeros((5, 10)) + jnp.arange(5.0)[:, None]
@@ -300,17 +292,17 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     train(follow, progress=False)
     train(dataclasses.replace(follow, epochs=2, resume=True), progress=False)
     before, source_stats = load_cvae(
-        config.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4)
+        config.run_dir / "checkpoints" / "cvae.npz", make_cvae(cvae, 13, 4)
     )
     after, kept_stats = load_cvae(
-        follow.run_dir / "checkpoints" / "cvae.pkl", make_cvae(cvae, 13, 4)
+        follow.run_dir / "checkpoints" / "cvae.npz", make_cvae(cvae, 13, 4)
     )
     for a, b in zip(jax.tree.leaves(before.params), jax.tree.leaves(after.params)):
         np.testing.assert_array_equal(a, b)
-    for a, b in zip(jax.tree.leaves(source_stats), jax.tree.leaves(kept_stats)):
+    for a, b in zip(source_stats.leaves, kept_stats.leaves):
         np.testing.assert_array_equal(a, b)
-    own_stats = io.load_checkpoint(follow.run_dir / "checkpoints" / "latest.pkl")["state"]
-    assert not np.allclose(own_stats.goal_stats.total, source_stats[1].total)
+    own = io.load_checkpoint(follow.run_dir / "checkpoints" / "latest.npz")["state"].as_dict()
+    assert not np.allclose(own[".goal_stats.total"], source_stats.as_dict()["[1].total"])
 
 
 def test_a_carried_over_cvae_builds_its_conditions_with_its_own_statistics():

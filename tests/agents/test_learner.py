@@ -209,8 +209,8 @@ def test_checkpoint_round_trip_is_exact(tmp_path):
     learner = make_learner(TINY, SPEC)
     state = learner.init(jax.random.PRNGKey(0))
     state, _ = learner.sgd_step(state, _transitions(np.random.default_rng(0)))
-    path = io.save_checkpoint(tmp_path / "c.pkl", {"state": state, "epoch": 3, "name": "x"})
-    payload = io.load_checkpoint(path)
+    path = io.save_checkpoint(tmp_path / "c.npz", {"state": state, "epoch": 3, "name": "x"})
+    payload = io.load_checkpoint(path, required=("state",))
     assert payload["epoch"] == 3 and payload["name"] == "x"
     restored = io.restore_like(state, payload["state"], "state")
     for a, b in zip(jax.tree.leaves(state), jax.tree.leaves(restored)):

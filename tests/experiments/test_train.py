@@ -2,9 +2,7 @@
 
 import dataclasses
 import json
-import pickle
 
-import jax
 import numpy as np
 import pytest
 
@@ -12,23 +10,11 @@ from agents.ddpg_her.config import DDPGConfig
 from experiments import evaluate, io, plot, summarize
 from experiments.config import TrainConfig
 from experiments.loop import train
-
-TINY_AGENT = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000)
+from tests.helpers import TINY_AGENT, tiny_config
 
 
 def _config(tmp_path, **overrides):
-    config = TrainConfig(
-        task="fetch_reach",
-        seed=0,
-        run_root=tmp_path,
-        epochs=3,
-        cycles_per_epoch=2,
-        num_envs=2,
-        eval_episodes=2,
-        video=False,
-        agent=TINY_AGENT,
-    )
-    return dataclasses.replace(config, **overrides)
+    return tiny_config(tmp_path, **overrides)
 
 
 def test_tiny_run_writes_its_outputs(tmp_path):
@@ -49,8 +35,8 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     ):
         assert key in records[-1]
     assert records[-1]["env_steps"] == 3 * 2 * 2 * 50
-    assert (run / "checkpoints" / "latest.pkl").exists()
-    assert (run / "checkpoints" / "best.pkl").exists()
+    assert (run / "checkpoints" / "latest.npz").exists()
+    assert (run / "checkpoints" / "best.npz").exists()
     assert (run / "success_rate.png").stat().st_size > 1000
     assert (run / "final_policy.mp4").stat().st_size > 1000
     assert summary["trace_counts"]["train_cycle"] == 1
@@ -96,12 +82,10 @@ def test_resume_reproduces_the_uninterrupted_run(tmp_path):
             "sgd_steps",
         ):
             assert x[key] == y[key], key
-    state_a = io.load_checkpoint(full.run_dir / "checkpoints" / "latest.pkl")["state"]
-    state_b = io.load_checkpoint(part.run_dir / "checkpoints" / "latest.pkl")["state"]
-    for leaf_a, leaf_b in zip(
-        np.asarray(state_a.actor_params["mlp/~/linear_0"]["w"]),
-        np.asarray(state_b.actor_params["mlp/~/linear_0"]["w"]),
-    ):
+    state_a = io.load_checkpoint(full.run_dir / "checkpoints" / "latest.npz")["state"]
+    state_b = io.load_checkpoint(part.run_dir / "checkpoints" / "latest.npz")["state"]
+    assert state_a.paths == state_b.paths
+    for leaf_a, leaf_b in zip(state_a.leaves, state_b.leaves):
         np.testing.assert_array_equal(leaf_a, leaf_b)
 
 
@@ -119,7 +103,7 @@ def test_existing_run_dir_is_not_overwritten(tmp_path):
 def test_corrupt_and_mismatched_checkpoints(tmp_path):
     config = _config(tmp_path, epochs=1)
     train(config, progress=False)
-    latest = config.run_dir / "checkpoints" / "latest.pkl"
+    latest = config.run_dir / "checkpoints" / "latest.npz"
     data = latest.read_bytes()
     latest.write_bytes(data[: len(data) // 2])
     with pytest.raises(io.CheckpointError, match="corrupt"):
@@ -135,16 +119,6 @@ def test_corrupt_and_mismatched_checkpoints(tmp_path):
     io.save_checkpoint(latest, payload)
     train(dataclasses.replace(config, epochs=2, resume=True), progress=False)
     assert len(io.read_metrics(config.run_dir)) == 2
-    # The first version stored every setting as a 0-d array: such checkpoints still evaluate.
-    payload = io.load_checkpoint(latest)
-    payload["config"] = jax.tree.map(np.asarray, payload["config"])
-    with open(latest, "wb") as file:
-        pickle.dump(payload, file)
-    assert io.load_checkpoint(latest)["config"]["task"] == "fetch_reach"
-    result = evaluate.main(
-        evaluate.EvaluateConfig(path=config.run_dir, checkpoint="latest.pkl", episodes=2)
-    )
-    assert result["task"] == "fetch_reach"
     # A policy from another network size does not fit.
     bigger = dataclasses.replace(TINY_AGENT, hidden_sizes=(32, 32))
     other = _config(tmp_path / "other", epochs=1, agent=bigger, init_from=config.run_dir)
@@ -157,8 +131,8 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
     train(source, progress=False)
     target = _config(tmp_path / "target", epochs=1, init_from=source.run_dir, seed=3)
     train(target, progress=False)
-    saved = io.load_checkpoint(source.run_dir / "checkpoints" / "best.pkl")["state"]
-    assert float(saved.observation_stats.count) > 0
+    saved = io.load_checkpoint(source.run_dir / "checkpoints" / "best.npz")["state"]
+    assert float(saved.as_dict()[".observation_stats.count"]) > 0
 
 
 @pytest.mark.parametrize(

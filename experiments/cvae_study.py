@@ -16,12 +16,7 @@ from typing import Literal
 import tasks
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import (
-    cli,  # noqa: E402
-    io,
-    plot,
-    summarize,
-)
+from experiments import cli, io, plot, summarize
 from experiments.config import TrainConfig
 from experiments.io import read_metrics
 from experiments.loop import train
@@ -58,6 +53,9 @@ class CVAEStudyConfig:
     """KL estimator of the KL variants."""
     kl_samples: int = 8
     """Samples of the KL estimate (8: half the CVAE default, for the study's time budget)."""
+    cvae_data: Literal["unmet_then_reached", "reached"] = "unmet_then_reached"
+    """What the CVAE learns from (`--agent.cvae.data`); `reached` (the setting before the
+    default filter existed) names the runs `..._reached`."""
     cvae_from: str | None = None
     """Start every guided variant from this run's CVAE (transfer from other goal settings)."""
     freeze_cvae: bool = False
@@ -85,6 +83,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         kl_weight=study.kl_weight if variant in ("kl", "both") else 0.0,
         kl_estimator=study.kl_estimator,
         kl_samples=study.kl_samples,
+        data=study.cvae_data,
         kl_target=study.kl_target if variant in ("kl", "both") else None,
         init_from=study.cvae_from if variant != "vanilla" else None,
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
@@ -94,6 +93,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix = "_transfer_frozen" if study.freeze_cvae else "_transfer"
     if study.kl_target is not None and variant in ("kl", "both"):
         suffix += f"_kltarget{study.kl_target:g}"
+    if study.cvae_data != "unmet_then_reached" and variant != "vanilla":
+        suffix += f"_{study.cvae_data}"
     if study.tag:
         suffix += f"_{study.tag}"
     return TrainConfig(

@@ -26,9 +26,11 @@ class CVAEConfig:
     """Training bound: the ELBO, or the importance-weighted bound with `iwae_samples`."""
     iwae_samples: int = 8
     """K of the IWAE bound (training and log p(a | s, g) estimates)."""
-    data: Literal["reached", "all_weighted"] = "reached"
-    """Training data: transitions whose goal is reached later in the episode (original goals
-    of successful runs and `future` hindsight goals alike), or every transition weighted by
+    data: Literal["unmet_then_reached", "reached", "all_weighted"] = "unmet_then_reached"
+    """Training data: transitions whose goal is not met at their step and is met at a later
+    one (the action was part of getting there; original and hindsight goals alike); `reached`:
+    every transition whose goal is met later (nearly all `future` hindsight goals, exploration
+    noise included: the setting before this option existed); or every transition weighted by
     normalised exp(weight_temperature x return-to-go) (the dense-reward variant)."""
     time_decay: float = 0.0
     """Weight exp(-time_decay x steps until the goal is reached): favour fast successes."""

@@ -1,10 +1,13 @@
 """Which transitions the CVAE learns from, and with what weight (one mechanism with HER).
 
-A transition (s_t, a_t, g) is part of a successful run for g when the episode's achieved goal
-meets g at some later step t' in [t + 1, T] (by the task's own `success_fn`). That covers
-episodes that reached their own goal and every `future` hindsight goal alike (for those
-t' = the relabelling step by construction). The dense-reward variant weights every transition
-by normalised exp(temperature x discounted return-to-go) under the task's `reward_fn`.
+`unmet_then_reached` (the default) keeps a transition (s_t, a_t, g) when g is not yet met at
+step t and the episode's achieved goal meets it at a later step t' in [t + 1, T] (by the task's
+own `success_fn`): the action was part of getting there. `reached` drops the first condition:
+it keeps every transition whose goal is met later, which for a `future` hindsight goal holds by
+construction (t' = the relabelling step), so it keeps nearly every transition, exploration
+noise included; on Push most hindsight goals are the block's unmoved position, met whatever the
+arm did. The dense-reward variant weights every transition by normalised exp(temperature x
+discounted return-to-go) under the task's `reward_fn`.
 """
 
 import jax
@@ -35,6 +38,12 @@ def reached_later(episodes: Episodes, episode, step, goal, success_fn):
     return reached, jnp.where(reached, first - step, 0).astype(jnp.int32)
 
 
+def met_now(episodes: Episodes, episode, step, goal, success_fn):
+    """Whether the transition's goal is already met at its own step t, [B] bool."""
+    achieved = episodes.achieved_goal[episode, step]  # [B, G]
+    return success_fn(achieved, goal) > 0
+
+
 def return_to_go(episodes: Episodes, episode, step, goal, reward_fn, discount: float):
     """Discounted return from step t on, for the transition's goal, [B]."""
     achieved = episodes.achieved_goal[episode][:, 1:]  # rewards r_t' = r(ag_{t'+1}, g)
@@ -47,8 +56,10 @@ def return_to_go(episodes: Episodes, episode, step, goal, reward_fn, discount: f
 
 def transition_weights(config, episodes, episode, step, goal, success_fn, reward_fn, discount):
     """CVAE weights [B] (mean 1 over the kept transitions), by `config.data`."""
-    if config.data == "reached":
+    if config.data in ("reached", "unmet_then_reached"):
         reached, steps_to_goal = reached_later(episodes, episode, step, goal, success_fn)
+        if config.data == "unmet_then_reached":
+            reached = reached & ~met_now(episodes, episode, step, goal, success_fn)
         weights = reached.astype(jnp.float32)
         if config.time_decay > 0:
             weights = weights * jnp.exp(-config.time_decay * (steps_to_goal - 1))
@@ -58,3 +69,22 @@ def transition_weights(config, episodes, episode, step, goal, success_fn, reward
         logits = config.weight_temperature * returns
         return jax.nn.softmax(logits) * returns.shape[0]
     raise ValueError(f"unknown CVAE data setting {config.data!r}")
+
+
+def kept_fractions(weights, relabelled) -> dict:
+    """The share of transitions the CVAE keeps (weight > 0), by goal kind.
+
+    Args:
+        weights: [B] CVAE weights. relabelled: [B] bool, HER replaced the goal.
+
+    Returns:
+        `cvae/kept_fraction_original` and `cvae/kept_fraction_hindsight` (0 where a batch
+        holds none of a kind).
+    """
+    kept = (weights > 0).astype(jnp.float32)
+    hindsight = relabelled.astype(jnp.float32)
+    original = 1.0 - hindsight
+    return {
+        "cvae/kept_fraction_original": jnp.sum(kept * original) / jnp.maximum(original.sum(), 1),
+        "cvae/kept_fraction_hindsight": jnp.sum(kept * hindsight) / jnp.maximum(hindsight.sum(), 1),
+    }

@@ -274,6 +274,7 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             )
             state = state._replace(cvae_state=cvae_state)
             metrics.update(cvae_metrics)
+            metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
         if use_kl:
             metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
             if cvae_config.kl_target is not None:

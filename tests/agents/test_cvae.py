@@ -166,11 +166,28 @@ def test_data_filter_selects_exactly_the_reached_transitions():
     # 0.1 is achieved at t' = 1, before t = 1 + 1: not later. Episode 1 sits at its goal 9.
     assert reached.tolist() == [True, True, False, False, True, False]
     assert steps_to_goal.tolist() == [3, 1, 0, 0, 1, 0]
+    # The default keeps only goals not yet met at t: episode 1, already at 9, is dropped.
     config = dataclasses.replace(TOY, time_decay=0.5)
+    assert config.data == "unmet_then_reached"
     weights = cvae_data.transition_weights(
         config, episodes, episode, step, goal, success_fn, reward_fn, 0.98
     )
+    np.testing.assert_allclose(weights, [np.exp(-1.0), 1, 0, 0, 0, 0], rtol=1e-6)
+    weights = cvae_data.transition_weights(
+        dataclasses.replace(config, data="reached"),
+        episodes,
+        episode,
+        step,
+        goal,
+        success_fn,
+        reward_fn,
+        0.98,
+    )
     np.testing.assert_allclose(weights, [np.exp(-1.0), 1, 0, 0, 1, 0], rtol=1e-6)
+    relabelled = jnp.array([False, False, True, True, True, True])
+    fractions = jax.jit(cvae_data.kept_fractions)(weights, relabelled)
+    assert float(fractions["cvae/kept_fraction_original"]) == 1.0  # both original goals kept
+    assert float(fractions["cvae/kept_fraction_hindsight"]) == 0.25  # 1 of 4
     dense = cvae_data.transition_weights(
         dataclasses.replace(TOY, data="all_weighted"),
         episodes,
@@ -243,6 +260,7 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     summary = train(config, progress=False)
     record = io.read_metrics(config.run_dir)[-1]
     assert np.isfinite(record["cvae/loss"])
+    assert 0 <= record["cvae/kept_fraction_hindsight"] <= record["cvae/data_fraction"] / 0.8
     if cvae.kl_weight > 0:
         assert np.isfinite(record["cvae/policy_kl"]) and record["cvae/kl_weight"] >= 0
     assert summary["trace_counts"]["train_cycle"] == 1

@@ -20,6 +20,7 @@ from experiments.config import TrainConfig
 from experiments.loop import train
 from tests.helpers import tiny_config
 
+pytestmark = pytest.mark.verdict("resumed exactly")
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
 EPOCHS = 8
 # Metrics that must equal the uninterrupted run's (timings differ by nature).

@@ -53,6 +53,8 @@ class CVAEStudyConfig:
     """KL estimator of the KL variants."""
     kl_samples: int = 8
     """Samples of the KL estimate (8: half the CVAE default, for the study's time budget)."""
+    q_filter: bool = False
+    """Q-filter the KL of the KL variants (`--agent.cvae.q-filter`); runs named `..._qfilter`."""
     cvae_data: Literal["unmet_then_reached", "reached"] = "unmet_then_reached"
     """What the CVAE learns from (`--agent.cvae.data`); `reached` (the setting before the
     default filter existed) names the runs `..._reached`."""
@@ -84,6 +86,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         kl_estimator=study.kl_estimator,
         kl_samples=study.kl_samples,
         data=study.cvae_data,
+        q_filter=study.q_filter and variant in ("kl", "both"),
         kl_target=study.kl_target if variant in ("kl", "both") else None,
         init_from=study.cvae_from if variant != "vanilla" else None,
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
@@ -93,6 +96,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix = "_transfer_frozen" if study.freeze_cvae else "_transfer"
     if study.kl_target is not None and variant in ("kl", "both"):
         suffix += f"_kltarget{study.kl_target:g}"
+    if study.q_filter and variant in ("kl", "both"):
+        suffix += "_qfilter"
     if study.cvae_data != "unmet_then_reached" and variant != "vanilla":
         suffix += f"_{study.cvae_data}"
     if study.tag:

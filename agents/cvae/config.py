@@ -63,6 +63,10 @@ class CVAEConfig:
     """Std of pi~ = N(mu(s, g), policy_std^2) (default: the exploration noise)."""
     kl_target: float | None = None
     """Tune alpha automatically toward this KL (as SPiRL tunes its prior weight)."""
+    q_filter: bool = False
+    """Count the KL on a state only where the critic rates the CVAE's mean action above the
+    actor's, Q(s, g, a_cvae) > Q(s, g, mu(s, g)) (Nair et al. 2018's Q-filter); the share of
+    states where it applies is logged as `cvae/q_filter_fraction`."""
     kl_weight_decay_cycles: int | None = None
     """Schedule: alpha decays linearly to 0 over this many training cycles."""
 
@@ -93,6 +97,8 @@ class CVAEConfig:
             )
         if self.latent_dim is not None and self.latent_dim < 1:
             raise ValueError(f"agent.cvae.latent_dim must be positive, got {self.latent_dim}")
+        if self.q_filter and self.kl_weight <= 0:
+            raise ValueError("agent.cvae.q_filter filters the KL term: it needs kl_weight > 0")
         if self.kl_target is not None and self.kl_weight <= 0:
             raise ValueError("agent.cvae.kl_target needs an initial agent.cvae.kl_weight > 0")
         return self

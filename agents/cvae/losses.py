@@ -107,3 +107,21 @@ def monte_carlo_kl(policy_mean, policy_std, log_prob_fn, key, num_samples: int):
     log_policy = jax.vmap(lambda a: gaussian(policy_mean, std).log_prob(a))(actions)
     log_prior = jax.vmap(log_prob_fn)(actions, keys[1:])
     return jnp.mean(log_policy - log_prior, axis=0)
+
+
+def q_filtered_mean(values, q_prior, q_actor):
+    """The Q-filter of Nair et al. 2018 ("Overcoming Exploration in Reinforcement Learning with
+    Demonstrations", eq. 5): a guidance term counts on a state only where the critic rates the
+    prior's action above the actor's.
+
+    Args:
+        values: [B] the per-state term (here KL(pi~ || p)).
+        q_prior: [B] Q(s, g, a_prior), the CVAE's mean action.
+        q_actor: [B] Q(s, g, mu(s, g)).
+
+    Returns:
+        `(mean over all B states of the kept values (0 elsewhere), share of states kept)`; no
+        gradient flows through the mask.
+    """
+    mask = jax.lax.stop_gradient((q_prior > q_actor).astype(values.dtype))
+    return jnp.mean(mask * values), jnp.mean(mask)

@@ -221,6 +221,23 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             else cvae_condition(state, batch.observation[rows], batch.goal[rows])
         )
         alpha = kl_weight(config, state) if use_kl else 0.0
+        q_filter = None
+        if use_kl and cvae_config.q_filter:
+            # The critic compares the CVAE's mean action with the actor's current one; states
+            # where the prior is not better get no KL (no gradient through the comparison).
+            filter_key = jax.random.fold_in(kl_key, 1)
+            prior_samples = cvae.sample(
+                jax.lax.stop_gradient(state.cvae_state.params),
+                condition,
+                filter_key,
+                cvae_config.kl_samples,
+            )
+            prior_action = jnp.clip(jnp.mean(prior_samples, axis=0), -config.max_u, config.max_u)
+            actor_action = networks.actor_apply(state.actor_params, inputs[rows])
+            q_filter = (
+                networks.critic_apply(state.critic_params, inputs[rows], prior_action),
+                networks.critic_apply(state.critic_params, inputs[rows], actor_action),
+            )
 
         def actor_loss_fn(actor_params):
             action = networks.actor_apply(actor_params, inputs)
@@ -230,18 +247,22 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
 
             q_policy, dq_da = jax.value_and_grad(q_sum)(action)
             loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
-            kl = jnp.zeros(())
+            kl, kept = jnp.zeros(()), jnp.ones(())
             if use_kl:
-                kl = jnp.mean(kl_term(state.cvae_state.params, condition, action[rows], kl_key))
-                loss = loss + alpha * kl
+                per_state = kl_term(state.cvae_state.params, condition, action[rows], kl_key)
+                kl = jnp.mean(per_state)
+                term = kl
+                if q_filter is not None:
+                    term, kept = cvae_losses.q_filtered_mean(per_state, *q_filter)
+                loss = loss + alpha * term
             # Actions pinned at the tanh's bounds pass (almost) no gradient back to the actor.
             saturated = jnp.mean(jnp.abs(action) > SATURATED * config.max_u, axis=0)
-            return loss, (q_policy / action.shape[0], kl, saturated)
+            return loss, (q_policy / action.shape[0], kl, kept, saturated)
 
         (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
             state.critic_params
         )
-        (actor_loss, (q_policy, kl, saturated)), actor_grads = jax.value_and_grad(
+        (actor_loss, (q_policy, kl, kept, saturated)), actor_grads = jax.value_and_grad(
             actor_loss_fn, has_aux=True
         )(state.actor_params)
         critic_updates, critic_opt_state = critic_optimizer.update(
@@ -277,6 +298,8 @@ def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
             metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
         if use_kl:
             metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
+            if q_filter is not None:
+                metrics["cvae/q_filter_fraction"] = kept
             if cvae_config.kl_target is not None:
                 # As SPiRL: raise alpha while the KL exceeds its target, lower it below. The
                 # clip keeps alpha finite where the target is below the KL's floor (the part of

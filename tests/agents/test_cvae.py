@@ -239,6 +239,7 @@ GUIDED = {
     ),
     "both_auto_alpha": dict(enabled=True, variance_exploration=True, kl_weight=0.1, kl_target=1.0),
     "kl_scheduled": dict(enabled=True, kl_weight=0.1, kl_weight_decay_cycles=2),
+    "kl_q_filter": dict(enabled=True, kl_weight=0.1, q_filter=True, data="reached"),
     "iwae_dense_weights": dict(
         enabled=True, objective="iwae", iwae_samples=2, data="all_weighted", time_decay=0.1
     ),
@@ -261,6 +262,9 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     record = io.read_metrics(config.run_dir)[-1]
     assert np.isfinite(record["cvae/loss"])
     assert 0 <= record["cvae/kept_fraction_hindsight"] <= record["cvae/data_fraction"] / 0.8
+    assert ("cvae/q_filter_fraction" in record) == cvae.q_filter
+    if cvae.q_filter:
+        assert 0.0 <= record["cvae/q_filter_fraction"] <= 1.0
     if cvae.kl_weight > 0:
         assert np.isfinite(record["cvae/policy_kl"]) and record["cvae/kl_weight"] >= 0
     assert summary["trace_counts"]["train_cycle"] == 1
@@ -351,3 +355,21 @@ def test_a_carried_over_cvae_builds_its_conditions_with_its_own_statistics():
         params._replace(observation_stats=shifted[0], goal_stats=shifted[1]), observation, goal
     )
     np.testing.assert_allclose(condition, expected)
+
+
+def test_q_filter_keeps_the_term_only_where_the_prior_is_rated_higher():
+    values = jnp.array([1.0, 2.0, 3.0, 4.0])
+    q_prior = jnp.array([0.0, 5.0, 0.0, 5.0])
+    q_actor = jnp.ones(4)
+    for function in (losses.q_filtered_mean, jax.jit(losses.q_filtered_mean)):
+        mean, kept = function(values, q_prior, q_actor)
+        assert float(mean) == pytest.approx((2.0 + 4.0) / 4)  # averaged over every state
+        assert float(kept) == 0.5
+    # Gradients reach the kept values only, never the critic's comparison.
+    grad_values, grad_prior = jax.grad(
+        lambda v, q: losses.q_filtered_mean(v, q, q_actor)[0], argnums=(0, 1)
+    )(values, q_prior)
+    np.testing.assert_allclose(grad_values, [0.0, 0.25, 0.0, 0.25])
+    np.testing.assert_allclose(grad_prior, 0.0)
+    with pytest.raises(ValueError, match="q_filter"):
+        CVAEConfig(enabled=True, q_filter=True).validate()

@@ -258,6 +258,12 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     plain = cvae_study.variant_config(cvae_study.CVAEStudyConfig(), "kl", 0)
     assert plain.experiment == "cvae_kl" and plain.env_kwargs == {"reward_type": "sparse"}
     assert plain.agent.cvae.kl_target is None
+    assert plain.agent.cvae.data == "unmet_then_reached" and not plain.agent.cvae.q_filter
+    old_filter = cvae_study.CVAEStudyConfig(cvae_data="reached", q_filter=True)
+    named = cvae_study.variant_config(old_filter, "kl", 0)
+    assert named.experiment == "cvae_kl_qfilter_reached"
+    assert named.agent.cvae.data == "reached" and named.agent.cvae.q_filter
+    assert not cvae_study.variant_config(old_filter, "variance", 0).agent.cvae.q_filter
     tuned = dataclasses.replace(study, kl_target=3.0)
     auto = cvae_study.variant_config(tuned, "kl", 1)
     assert auto.experiment == "cvae_kl_transfer_frozen_kltarget3_left"

@@ -70,6 +70,15 @@ class SavedTree(NamedTuple):
         """`{key path: leaf}`, for reading a saved tree without its template."""
         return dict(zip(self.paths, self.leaves))
 
+    def subtree(self, prefix: str) -> "SavedTree":
+        """The leaves under `prefix` (a key path such as ".actor_params"), prefix removed."""
+        kept = [
+            (path[len(prefix) :], leaf)
+            for path, leaf in zip(self.paths, self.leaves)
+            if path == prefix or (path.startswith(prefix) and path[len(prefix)] in "[.")
+        ]
+        return SavedTree(tuple(p for p, _ in kept), tuple(leaf for _, leaf in kept))
+
 
 def as_tree(value) -> SavedTree:
     """Any pytree (tuples and dicts of NamedTuples included) as one `SavedTree`, so that

@@ -61,6 +61,10 @@ class TrainConfig:
     goal_range: float | None = None
     """Fetch tasks, a goal setting: half-width of the goal region (m). None keeps the task's
     own (0.15; slide: 0.3)."""
+    goal_setting: str | None = None
+    """A named goal setting of fetch_reach, fetch_push or fetch_pick_and_place (the four
+    quadrants far_left, far_right, near_left, near_right, and raised or centre; `python -m
+    experiments.goal_transfer --list` lists them); excludes --goal-offset / --goal-range."""
     max_env_steps: int | None = None
     """Stop after the epoch in which this many training environment steps are reached."""
     max_minutes: float | None = None
@@ -118,6 +122,12 @@ class TrainConfig:
         goal_setting = self.goal_offset is not None or self.goal_range is not None
         if goal_setting and self.task not in tasks.names_by_tag("fetch"):
             raise ValueError(f"goal_offset / goal_range need a Fetch task, got {self.task!r}")
+        if self.goal_setting is not None:
+            from tasks import goal_settings
+
+            if goal_setting:
+                raise ValueError("choose --goal-setting or --goal-offset / --goal-range, not both")
+            goal_settings.get(self.task, self.goal_setting)  # raises, listing the known ones
         if self.goal_range is not None and not self.goal_range > 0:
             raise ValueError(f"goal_range must be positive, got {self.goal_range}")
         if self.max_minutes is not None and not self.max_minutes > 0:
@@ -148,7 +158,7 @@ def _floats(entry: dict, prefix: str = ""):
 TASK_SETTINGS = {
     field.name: field.default
     for field in dataclasses.fields(TrainConfig)
-    if field.name in ("reward_type", "touch_sensors", "goal_offset", "goal_range")
+    if field.name in ("reward_type", "touch_sensors", "goal_offset", "goal_range", "goal_setting")
 }
 
 
@@ -159,6 +169,7 @@ def env_kwargs(settings: Mapping) -> dict:
         settings: a TrainConfig's fields or a saved run's config dict; keys it lacks take the
             values in `TASK_SETTINGS`.
     """
+    task = settings.get("task")
     settings = {**TASK_SETTINGS, **{k: settings[k] for k in TASK_SETTINGS if k in settings}}
     kwargs = {"reward_type": settings["reward_type"]}
     if settings["touch_sensors"] != "none":
@@ -167,6 +178,10 @@ def env_kwargs(settings: Mapping) -> dict:
         kwargs["target_offset"] = tuple(float(x) for x in settings["goal_offset"])
     if settings["goal_range"] is not None:
         kwargs["target_range"] = float(settings["goal_range"])
+    if settings["goal_setting"] is not None:
+        from tasks import goal_settings
+
+        kwargs.update(goal_settings.task_kwargs(task, settings["goal_setting"]))
     return kwargs
 
 

@@ -152,15 +152,25 @@ def _restore_replay(empty: replay_lib.ReplayState, saved: dict) -> replay_lib.Re
 def load_policy_into(state: TrainingState, path: pathlib.Path) -> TrainingState:
     """Copies the networks, targets and normaliser of a saved run into `state`."""
     payload = io.load_checkpoint(io.resolve_checkpoint(path))
-    saved = io.restore_like(state, payload["state"], f"state of {path}")
-    return state._replace(
-        actor_params=saved.actor_params,
-        critic_params=saved.critic_params,
-        target_actor_params=saved.target_actor_params,
-        target_critic_params=saved.target_critic_params,
-        observation_stats=saved.observation_stats,
-        goal_stats=saved.goal_stats,
+    saved = payload["state"]
+    if not isinstance(saved, io.SavedTree):
+        raise io.CheckpointError(f"checkpoint {path} holds no training state")
+    # Only the policy's parts: the source may have had a CVAE, or none, whatever this run has.
+    fields = (
+        "actor_params",
+        "critic_params",
+        "target_actor_params",
+        "target_critic_params",
+        "observation_stats",
+        "goal_stats",
     )
+    restored = {
+        field: io.restore_like(
+            getattr(state, field), saved.subtree(f".{field}"), f"{field} of {path}"
+        )
+        for field in fields
+    }
+    return state._replace(**restored)
 
 
 def _random_state(saved, what: str):
@@ -412,10 +422,13 @@ def evaluate_policy(
     seed: int,
     num_threads: int = 0,
     policy: str = "actor",
+    task_kwargs: dict | None = None,
 ) -> tuple[float, tuple[Agent, TrainingState]]:
     """Final-step success rate of a saved policy over `episodes` episodes, and the policy.
 
     `policy="cvae"` acts with the run's CVAE alone (`Agent.cvae_act`) instead of its actor.
+    `task_kwargs` replaces the run's own task settings (e.g. the standard goal distribution
+    for a policy trained on one goal setting).
     """
     if policy not in ("actor", "cvae"):
         raise ValueError(f"policy must be 'actor' or 'cvae', got {policy!r}")
@@ -424,7 +437,7 @@ def evaluate_policy(
     agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))
     if policy == "cvae" and not agent_config.cvae.enabled:
         raise ValueError(f"--policy cvae: the run of {checkpoint} has no CVAE")
-    options = env_kwargs(saved_config)
+    options = env_kwargs(saved_config) if task_kwargs is None else task_kwargs
     env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
     agent = Agent(agent_config, env.goal_spec)
     state = agent.learner.init(jax.random.PRNGKey(0))

@@ -1,0 +1,444 @@
+"""The multi-goal transfer study: a task's goal settings learnt one after another.
+
+    python -m experiments.goal_transfer --task fetch_reach --seeds 0 1 2
+    python -m experiments.goal_transfer --list [--plot-settings docs/images/goal_settings.png]
+
+For each seed the settings (`tasks.goal_settings`) are learnt in order; for setting k:
+(a) `scratch`: random initialisation, vanilla HER; (b) `best_earlier`: starts from the best
+policy, by evaluation success on its own setting, of all earlier runs of the chain (the kept
+best is carried through the chain); (c) `cvae`: random initialisation, guided by one CVAE that
+was trained on every earlier setting's data and keeps learning (it is loaded from the
+previous run of the chain, never frozen); (d) `both`: (b) and (c); (e) `no_her`: DDPG without
+HER (`replay_strategy none`). Setting 0 of (b) is (a)'s run and setting 0 of (d) is (c)'s:
+with nothing earlier they are the same run. Each run is one `experiments.loop.train` call in
+`<run-root>/<task>/goal_transfer/<condition>/<k>_<setting>/seed_<n>/`, so an interrupted study
+resumes its runs and keeps the finished ones, and a run's `config.json` names the run it carries
+a policy (`init_from`) or a CVAE (`agent.cvae.init_from`) from.
+
+The report (`report`, rebuilt from the runs' metrics.jsonl alone, so kept results regenerate
+it) writes `goal_transfer.md` / `.csv` (steps and minutes to the thresholds per condition and
+setting, median [min, max] over seeds; the last run of each chain also on the task's standard
+goal distribution), one figure per condition (a curve per setting), a figure of steps to the
+thresholds per setting and condition, and a video per condition on the last setting.
+"""
+
+import csv
+import dataclasses
+import json
+import pathlib
+from typing import Literal
+
+import numpy as np
+
+from agents.cvae.config import CVAEConfig
+from agents.ddpg_her.config import DDPGConfig
+from experiments import cli, io, summarize
+from experiments.config import TrainConfig, env_kwargs
+
+Condition = Literal["scratch", "best_earlier", "cvae", "both", "no_her"]
+CONDITIONS: tuple[str, ...] = ("scratch", "best_earlier", "cvae", "both", "no_her")
+# Shared schedule of every run, by task: fetch_reach the published one (2 episodes, batch 256,
+# 10 cycles per epoch); the object tasks the 19-worker one the cvae study used.
+SCHEDULES = {
+    "fetch_reach": dict(epochs=5, num_envs=2, batch_size=256, eval_episodes=20),
+    "default": dict(epochs=12, num_envs=38, batch_size=1024, eval_episodes=50),
+}
+THRESHOLDS = {"fetch_reach": (0.9, 1.0), "default": (0.5, 0.9)}
+STANDARD_EVAL = "standard_eval.json"
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class GoalTransferConfig:
+    """The study's grid and its shared settings (None: the task's schedule in SCHEDULES)."""
+
+    task: str = "fetch_reach"
+    """fetch_reach, fetch_push or fetch_pick_and_place."""
+    seeds: tuple[int, ...] = (0, 1, 2)
+    """Seeds; each is one chain per condition."""
+    settings: tuple[str, ...] | None = None
+    """Goal settings in the order learnt; None: the task's five (see --list)."""
+    conditions: tuple[Condition, ...] = tuple(CONDITIONS)  # type: ignore[assignment]
+    """Which of (a)-(e) to run."""
+    epochs: int | None = None
+    """Epochs per setting (fetch_reach 5 x 1,000 steps; object tasks 12 x 95,000)."""
+    num_envs: int | None = None
+    """Episodes per cycle."""
+    batch_size: int | None = None
+    """SGD batch size."""
+    eval_episodes: int | None = None
+    """Evaluation episodes per epoch (and of the standard-distribution evaluation x 5)."""
+    stop_at_success: float | None = None
+    """Stop a run at this evaluation success (None: every run uses its whole budget)."""
+    guidance: Literal["kl", "variance", "both"] = "kl"
+    """The CVAE guidance of (c) and (d)."""
+    q_filter: bool = True
+    """Q-filter the KL of (c) and (d) (guidance kl or both)."""
+    kl_weight: float = 0.05
+    """alpha of the KL guidance."""
+    kl_samples: int = 8
+    """Samples of the KL estimate."""
+    run_root: pathlib.Path = pathlib.Path("runs")
+    """Root of the runs."""
+    report_only: bool = False
+    """Train nothing: rebuild the report from the runs that exist."""
+    video: bool = True
+    """Render a video per condition of the last setting's seed-0 run (needs its checkpoint)."""
+    list: bool = False
+    """Print the task's goal settings and exit."""
+    plot_settings: pathlib.Path | None = None
+    """With --list: also draw the goal regions of the three tasks (top view) to this PNG."""
+
+    def schedule(self) -> dict:
+        base = SCHEDULES.get(self.task, SCHEDULES["default"])
+        given = {name: getattr(self, name) for name in base}
+        return {name: base[name] if given[name] is None else given[name] for name in base}
+
+    @property
+    def setting_names(self) -> tuple[str, ...]:
+        from tasks import goal_settings
+
+        if self.settings is None:
+            return goal_settings.names(self.task)
+        for name in self.settings:
+            goal_settings.get(self.task, name)  # raises on an unknown name
+        return tuple(self.settings)
+
+    @property
+    def thresholds(self) -> tuple[float, float]:
+        return THRESHOLDS.get(self.task, THRESHOLDS["default"])
+
+    @property
+    def study_dir(self) -> pathlib.Path:
+        return self.run_root / self.task / "goal_transfer"
+
+
+def run_experiment(condition: str, index: int, setting: str) -> str:
+    """The experiment name (a path below the task) of one cell; setting 0 of best_earlier and
+    both are the scratch and cvae runs."""
+    if index == 0:
+        condition = {"best_earlier": "scratch", "both": "cvae"}.get(condition, condition)
+    return f"goal_transfer/{condition}/{index}_{setting}"
+
+
+def run_config(
+    study: GoalTransferConfig,
+    condition: str,
+    index: int,
+    seed: int,
+    init_from: pathlib.Path | None = None,
+    cvae_from: pathlib.Path | None = None,
+) -> TrainConfig:
+    """The TrainConfig of one cell of the grid."""
+    setting = study.setting_names[index]
+    schedule = study.schedule()
+    guided = condition in ("cvae", "both")
+    kl = study.guidance in ("kl", "both")
+    cvae = CVAEConfig(
+        enabled=guided,
+        variance_exploration=guided and study.guidance in ("variance", "both"),
+        kl_weight=study.kl_weight if guided and kl else 0.0,
+        kl_samples=study.kl_samples,
+        q_filter=guided and kl and study.q_filter,
+        init_from=str(cvae_from) if guided and cvae_from is not None else None,
+    )
+    agent = DDPGConfig(
+        batch_size=schedule["batch_size"],
+        replay_strategy="none" if condition == "no_her" else "future",
+        cvae=cvae,
+    )
+    return TrainConfig(
+        task=study.task,
+        seed=seed,
+        experiment=run_experiment(condition, index, setting),
+        run_root=study.run_root,
+        epochs=schedule["epochs"],
+        num_envs=schedule["num_envs"],
+        eval_episodes=schedule["eval_episodes"],
+        stop_at_success=study.stop_at_success,
+        goal_setting=setting,
+        init_from=init_from if condition in ("best_earlier", "both") else None,
+        video=False,
+        agent=agent,
+    )
+
+
+def best_run(run_dirs: list[pathlib.Path]) -> pathlib.Path:
+    """The run with the highest evaluation success of all its epochs (ties: the later run).
+
+    Raises:
+        FileNotFoundError: a run without metrics.
+    """
+    best, best_value = None, -1.0
+    for run_dir in run_dirs:
+        value = max(record.get("eval/success_rate", -1.0) for record in io.read_metrics(run_dir))
+        if value >= best_value:
+            best, best_value = run_dir, value
+    if best is None:
+        raise FileNotFoundError("no earlier run to start from")
+    return best
+
+
+def _finished(config: TrainConfig) -> bool:
+    try:
+        records = io.read_metrics(config.run_dir)
+    except FileNotFoundError:
+        return False
+    if not records:
+        return False
+    last = records[-1]
+    return io.reached_stop(last, config.stop_at_success) or last["epoch"] + 1 >= config.epochs
+
+
+def _train(config: TrainConfig, train_fn) -> None:
+    if _finished(config):
+        return
+    resume = (config.run_dir / "checkpoints" / io.LATEST).exists()
+    train_fn(dataclasses.replace(config, resume=resume))
+
+
+def run_chain(study: GoalTransferConfig, condition: str, seed: int, train_fn=None) -> list:
+    """Trains (or resumes, or keeps) every setting of one condition's chain for one seed.
+
+    Returns:
+        The run directories of the chain, setting by setting.
+    """
+    from experiments.loop import evaluate_policy, train
+
+    train_fn = train_fn or (lambda config: train(config))
+    run_dirs: list[pathlib.Path] = []
+    for index in range(len(study.setting_names)):
+        init_from = best_run(run_dirs) if index and condition in ("best_earlier", "both") else None
+        cvae_from = run_dirs[-1] if index and condition in ("cvae", "both") else None
+        config = run_config(study, condition, index, seed, init_from, cvae_from)
+        _train(config, train_fn)
+        run_dirs.append(config.run_dir)
+    last = run_dirs[-1]
+    standard = last / STANDARD_EVAL
+    if not standard.exists():
+        saved = json.loads((last / "config.json").read_text())
+        options = env_kwargs({**saved, "goal_setting": None})
+        episodes = 5 * study.schedule()["eval_episodes"]
+        success, _ = evaluate_policy(
+            study.task,
+            last / "checkpoints" / io.BEST,
+            episodes,
+            seed + 31_337,
+            task_kwargs=options,
+        )
+        io.write_text_atomic(
+            standard, json.dumps({"episodes": episodes, "success_rate": success}) + "\n"
+        )
+    return run_dirs
+
+
+def main(study: GoalTransferConfig, train_fn=None) -> str:
+    from tasks import goal_settings
+
+    if study.list:
+        lines = [f"{study.task}:"] + [
+            f"  {s.name:<11} offset {s.target_offset}, half-width {s.target_range} m"
+            + (f", lifted with p {s.air_probability}" if s.air_probability is not None else "")
+            + f": {s.description}"
+            for s in goal_settings.SETTINGS.get(study.task, ())
+        ]
+        if study.plot_settings is not None:
+            lines.append(f"wrote {plot_settings(study.plot_settings)}")
+        text = "\n".join(lines)
+        print(text)
+        return text
+    study.setting_names  # noqa: B018  (raises on an unknown task or setting)
+    if not study.report_only:
+        for seed in study.seeds:
+            for condition in study.conditions:
+                run_chain(study, condition, seed, train_fn)
+    return report(study)
+
+
+def _cells(study: GoalTransferConfig):
+    for condition in study.conditions:
+        for index, setting in enumerate(study.setting_names):
+            folder = study.run_root / study.task / run_experiment(condition, index, setting)
+            yield condition, index, setting, folder
+
+
+def report(study: GoalTransferConfig) -> str:
+    """Writes the study's table (Markdown, CSV), figures and videos from the runs' metrics."""
+    from experiments import plot
+
+    out = study.study_dir
+    thresholds = study.thresholds
+    rows, csv_rows = [], []
+    steps_to = {}  # (condition, index) -> steps to the higher threshold per seed
+    for condition, index, setting, folder in _cells(study):
+        if not any(folder.glob("seed_*/metrics.jsonl")):
+            continue
+        row = summarize.summarize(folder, thresholds)
+        row["path"] = f"{condition} / {index}_{setting}"
+        rows.append(row)
+        steps_to[condition, index] = (
+            row[f"steps_to_{thresholds[0]}"],
+            row[f"missed_{thresholds[0]}"],
+        )
+        standard = [
+            json.loads((run / STANDARD_EVAL).read_text())["success_rate"]
+            for run in sorted(folder.glob("seed_*"))
+            if (run / STANDARD_EVAL).exists()
+        ]
+        csv_rows.append(
+            {
+                "condition": condition,
+                "setting": setting,
+                "index": index,
+                "seeds": row["seeds"],
+                "best_median": float(np.median(row["best"])),
+                "final_median": float(np.median(row["final"])),
+                **{
+                    f"steps_to_{t}_median": (
+                        float(np.median(row[f"steps_to_{t}"])) if row[f"steps_to_{t}"] else ""
+                    )
+                    for t in thresholds
+                },
+                **{f"missed_{t}": row[f"missed_{t}"] for t in thresholds},
+                "standard_eval_median": float(np.median(standard)) if standard else "",
+            }
+        )
+    if not rows:
+        raise FileNotFoundError(f"no runs of this study under {out}")
+    out.mkdir(parents=True, exist_ok=True)
+    table = summarize.markdown(rows, thresholds)
+    standard_lines = [
+        f"- {r['condition']}: {r['standard_eval_median']:.2f}"
+        for r in csv_rows
+        if r["standard_eval_median"] != "" and r["index"] == len(study.setting_names) - 1
+    ]
+    if standard_lines:
+        table += "\n\nLast setting's best policy on the standard goal distribution (median):\n"
+        table += "\n".join(standard_lines)
+    io.write_text_atomic(out / "goal_transfer.md", table + "\n")
+    with open(out / "goal_transfer.csv", "w", newline="") as file:
+        writer = csv.DictWriter(file, fieldnames=list(csv_rows[0]))
+        writer.writeheader()
+        writer.writerows(csv_rows)
+    for condition in study.conditions:
+        folders = [
+            (setting, folder)
+            for c, _, setting, folder in _cells(study)
+            if c == condition and any(folder.glob("seed_*/metrics.jsonl"))
+        ]
+        if folders:
+            plot.plot_runs(
+                [folder for _, folder in folders],
+                out / f"{condition}.png",
+                [setting for setting, _ in folders],
+                title=f"{study.task}, {condition}: one curve per goal setting (in order learnt)",
+            )
+    _plot_steps_to(study, steps_to, out / "steps_to_success.png")
+    if study.video:
+        _videos(study, out)
+    print(table)
+    return table
+
+
+def _plot_steps_to(study: GoalTransferConfig, steps_to: dict, path: pathlib.Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = study.setting_names
+    figure, axis = plt.subplots(figsize=(9, 4))
+    width = 0.8 / max(1, len(study.conditions))
+    for offset, condition in enumerate(study.conditions):
+        for index in range(len(names)):
+            values, missed = steps_to.get((condition, index), ([], 0))
+            if not values:
+                continue
+            x = index + (offset - (len(study.conditions) - 1) / 2) * width
+            median = float(np.median(values))
+            axis.bar(
+                x,
+                median,
+                width,
+                color=f"C{offset}",
+                label=condition if index == 0 or (condition, 0) not in steps_to else None,
+                yerr=[[median - min(values)], [max(values) - median]],
+                capsize=2,
+                hatch="//" if missed else None,
+            )
+    axis.set_xticks(range(len(names)), [f"{i}: {n}" for i, n in enumerate(names)])
+    axis.set_ylabel(f"env steps to {study.thresholds[0]} success")
+    axis.set_title(
+        f"{study.task}: steps to {study.thresholds[0]} (median, min-max; hatched: a seed missed)"
+    )
+    handles, labels = axis.get_legend_handles_labels()
+    unique = dict(zip(labels, handles))
+    axis.legend(unique.values(), unique.keys(), fontsize=8)
+    axis.grid(alpha=0.3, axis="y")
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _videos(study: GoalTransferConfig, out: pathlib.Path) -> None:
+    from experiments import evaluate
+
+    last = len(study.setting_names) - 1
+    setting = study.setting_names[last]
+    for condition in study.conditions:
+        run = study.run_root / study.task / run_experiment(condition, last, setting) / "seed_0"
+        video = out / f"{condition}_{last}_{setting}.mp4"
+        if video.exists() or not (run / "checkpoints" / io.BEST).exists():
+            continue
+        evaluate.main(evaluate.EvaluateConfig(path=run, episodes=2, video=video, video_episodes=2))
+
+
+def plot_settings(path: pathlib.Path, samples: int = 300) -> pathlib.Path:
+    """Draws the goals each setting draws (top view, relative to the gripper's start), one
+    panel per task, over the standard region; the goals come from the tasks themselves."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import tasks
+    from tasks import goal_settings
+
+    task_names = list(goal_settings.SETTINGS)
+    figure, axes = plt.subplots(1, len(task_names), figsize=(4.2 * len(task_names), 4.4))
+    for axis, task in zip(axes, task_names):
+        for index, setting in enumerate(goal_settings.SETTINGS[task]):
+            env = tasks.load(task, seed=index, **setting.task_kwargs())
+            env.reset()
+            grip = env.task.initial_gripper_xpos
+            goals = np.stack(
+                [env.task.sample_goal(env.random_state) - grip for _ in range(samples)]
+            )
+            lifted = goals[:, 2] > goals[:, 2].min() + 1e-3 if env.task.prop is not None else None
+            axis.scatter(
+                goals[:, 1], goals[:, 0], s=4, alpha=0.5, color=f"C{index}", label=setting.name
+            )
+            if lifted is not None and lifted.any():
+                axis.scatter(
+                    goals[lifted, 1], goals[lifted, 0], s=10, facecolors="none", color=f"C{index}"
+                )
+        axis.add_patch(
+            plt.Rectangle((-0.15, -0.15), 0.3, 0.3, fill=False, ls="--", color="k", lw=1)
+        )
+        axis.set_title(task)
+        axis.set_xlabel("y from the gripper's start (m), + left")
+        axis.set_ylabel("x from the gripper's start (m), + away from the robot")
+        axis.set_xlim(0.2, -0.2)  # the robot's left on the left, as seen from behind it
+        axis.set_ylim(-0.2, 0.2)
+        axis.set_aspect("equal")
+        axis.legend(fontsize=7, loc="upper right", markerscale=3)
+    figure.suptitle("Goal settings (top view; dashed: the standard region; rings: lifted goals)")
+    figure.tight_layout()
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+    return path
+
+
+if __name__ == "__main__":
+    cli.run(main, GoalTransferConfig)

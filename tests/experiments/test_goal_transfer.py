@@ -1,0 +1,93 @@
+"""The multi-goal transfer study end to end on a tiny budget, and its bookkeeping."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+
+from experiments import goal_transfer, io
+from experiments.loop import train
+from tests.helpers import TINY_AGENT
+
+
+def _tiny(config):
+    agent = dataclasses.replace(
+        TINY_AGENT, replay_strategy=config.agent.replay_strategy, cvae=config.agent.cvae
+    )
+    cvae = dataclasses.replace(agent.cvae, hidden_sizes=(8,), kl_samples=2)
+    tiny = dataclasses.replace(
+        config, agent=dataclasses.replace(agent, cvae=cvae), cycles_per_epoch=1, eval_episodes=2
+    )
+    return train(tiny, progress=False)
+
+
+def test_the_study_runs_its_chains_and_writes_its_report(tmp_path):
+    study = goal_transfer.GoalTransferConfig(
+        task="fetch_reach",
+        seeds=(0, 1),
+        settings=("far_left", "raised"),
+        epochs=2,
+        eval_episodes=2,
+        run_root=tmp_path,
+        video=False,
+    )
+    table = goal_transfer.main(study, train_fn=_tiny)
+    out = tmp_path / "fetch_reach" / "goal_transfer"
+    for name in ("goal_transfer.md", "goal_transfer.csv", "steps_to_success.png", "cvae.png"):
+        assert (out / name).stat().st_size > 100, name
+    assert "scratch / 0_far_left" in table and "no_her / 1_raised" in table
+    assert (out / "goal_transfer.csv").read_text().count("\n") == 1 + 5 * 2
+    for seed in (0, 1):
+        # (b) starts setting 1 from the best earlier policy: setting 0's run (the scratch run).
+        run_1 = out / "best_earlier" / "1_raised" / f"seed_{seed}"
+        scratch_0 = out / "scratch" / "0_far_left" / f"seed_{seed}"
+        assert json.loads((run_1 / "config.json").read_text())["init_from"] == str(scratch_0)
+        assert not (out / "best_earlier" / "0_far_left").exists()
+        # (c): one CVAE carried from run to run, trained on, never frozen.
+        first, second = out / "cvae" / "0_far_left" / f"seed_{seed}", out / "cvae" / "1_raised"
+        second = second / f"seed_{seed}"
+        agent = json.loads((second / "config.json").read_text())["agent"]
+        assert agent["cvae"]["init_from"] == str(first) and not agent["cvae"]["frozen"]
+        a = _cvae_state(first)
+        b = _cvae_state(second)
+        assert int(b[".steps"]) > int(a[".steps"]) > 0
+        assert not np.allclose(a[next(k for k in a if "w" in k)], b[next(k for k in b if "w" in k)])
+        # The last run of every chain is also evaluated on the standard distribution.
+        for condition in goal_transfer.CONDITIONS:
+            last = out / condition / "1_raised" / f"seed_{seed}" / goal_transfer.STANDARD_EVAL
+            assert 0.0 <= json.loads(last.read_text())["success_rate"] <= 1.0
+        no_her = json.loads(
+            (out / "no_her" / "1_raised" / f"seed_{seed}" / "config.json").read_text()
+        )
+        assert no_her["agent"]["replay_strategy"] == "none" and no_her["goal_setting"] == "raised"
+    # Rerunning trains nothing and gives the same table; report_only too.
+    assert goal_transfer.main(study, train_fn=None).split("\n\n")[0] == table.split("\n\n")[0]
+    report = goal_transfer.main(dataclasses.replace(study, report_only=True))
+    assert report.split("\n\n")[0] == table.split("\n\n")[0]
+
+
+def _cvae_state(run):
+    from agents.checkpoint import load
+
+    return load(run / "checkpoints" / io.CVAE, kind="cvae")["state"].as_dict()
+
+
+def test_best_run_picks_the_highest_evaluation_success(tmp_path):
+    runs = []
+    for name, values in (("a", [0.1, 0.6, 0.2]), ("b", [0.5]), ("c", [0.6, 0.3])):
+        run = tmp_path / name
+        run.mkdir()
+        lines = [json.dumps({"epoch": i, "eval/success_rate": v}) for i, v in enumerate(values)]
+        (run / "metrics.jsonl").write_text("\n".join(lines) + "\n")
+        runs.append(run)
+    assert goal_transfer.best_run(runs[:2]) == runs[0]
+    assert goal_transfer.best_run(runs) == runs[2]  # a tie goes to the later run
+
+
+def test_unknown_goal_settings_raise_listing_the_known_ones(tmp_path):
+    study = goal_transfer.GoalTransferConfig(settings=("far_lefty",), run_root=tmp_path)
+    with pytest.raises(ValueError, match="did you mean 'far_left'.*known: far_left"):
+        goal_transfer.main(study)
+    text = goal_transfer.main(goal_transfer.GoalTransferConfig(task="fetch_push", list=True))
+    assert text.count("\n") == 5 and "centre" in text

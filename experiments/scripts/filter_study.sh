@@ -12,10 +12,8 @@ for seed in ${SEEDS:-0 1 2}; do
       --cvae-data "$data"
     suffix=$([ "$data" = reached ] && echo "_reached" || echo "")
     run=runs/fetch_push/cvae_kl${suffix}/seed_${seed}
-    kept=experiments/results/fetch_push/cvae_kl${suffix}/seed_${seed}
-    mkdir -p "$kept"
-    cp "$run/metrics.jsonl" "$run/config.json" "$kept/"
     $PY -m experiments.evaluate "$run" --checkpoint latest.npz --policy cvae --episodes 100 \
-      > "$kept/cvae_policy_eval.json"
+      > "$run/cvae_policy_eval.json"
+    $PY -m experiments.keep "$run"
   done
 done

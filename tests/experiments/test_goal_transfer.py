@@ -91,3 +91,24 @@ def test_unknown_goal_settings_raise_listing_the_known_ones(tmp_path):
         goal_transfer.main(study)
     text = goal_transfer.main(goal_transfer.GoalTransferConfig(task="fetch_push", list=True))
     assert text.count("\n") == 5 and "centre" in text
+
+
+def test_keep_copies_metrics_and_configs_but_not_checkpoints(tmp_path):
+    from experiments import keep
+
+    run = tmp_path / "runs" / "fetch_reach" / "goal_transfer" / "scratch" / "0_far_left" / "seed_0"
+    (run / "checkpoints").mkdir(parents=True)
+    for name in ("metrics.jsonl", "config.json", "standard_eval.json", "checkpoints/best.npz"):
+        (run / name).write_text("{}\n")
+    (run / "final_policy.mp4").write_bytes(b"\0")
+    results = tmp_path / "results"
+    copied = keep.main(
+        keep.KeepConfig(
+            paths=(tmp_path / "runs" / "fetch_reach",), run_root=tmp_path / "runs", results=results
+        )
+    )
+    kept = results / "fetch_reach" / "goal_transfer" / "scratch" / "0_far_left" / "seed_0"
+    assert sorted(p.name for p in copied) == ["config.json", "metrics.jsonl", "standard_eval.json"]
+    assert sorted(p.name for p in kept.iterdir()) == sorted(p.name for p in copied)
+    with pytest.raises(ValueError, match="not below --run-root"):
+        keep.main(keep.KeepConfig(paths=(run,), run_root=tmp_path / "elsewhere", results=results))

@@ -254,6 +254,26 @@ def main(study: GoalTransferConfig, train_fn=None) -> str:
     return report(study)
 
 
+def discover(study_dir: pathlib.Path) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(settings in their order, conditions) of the runs under a study folder, from the
+    folder names `<condition>/<k>_<setting>` alone (for a report of kept results).
+
+    Raises:
+        FileNotFoundError: no runs of the study there.
+    """
+    settings, conditions = {}, set()
+    for metrics in study_dir.glob("*/*/seed_*/metrics.jsonl"):
+        condition, cell = metrics.parts[-4], metrics.parts[-3]
+        index, _, setting = cell.partition("_")
+        if condition in CONDITIONS and index.isdigit():
+            settings[int(index)] = setting
+            conditions.add(condition)
+    if not settings:
+        raise FileNotFoundError(f"no goal transfer runs under {study_dir}")
+    ordered = tuple(settings[index] for index in sorted(settings))
+    return ordered, tuple(c for c in CONDITIONS if c in conditions)
+
+
 def _cells(study: GoalTransferConfig):
     for condition in study.conditions:
         for index, setting in enumerate(study.setting_names):

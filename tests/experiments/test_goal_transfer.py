@@ -2,6 +2,8 @@
 
 import dataclasses
 import json
+import pathlib
+import shutil
 
 import numpy as np
 import pytest
@@ -65,6 +67,24 @@ def test_the_study_runs_its_chains_and_writes_its_report(tmp_path):
     assert goal_transfer.main(study, train_fn=None).split("\n\n")[0] == table.split("\n\n")[0]
     report = goal_transfer.main(dataclasses.replace(study, report_only=True))
     assert report.split("\n\n")[0] == table.split("\n\n")[0]
+    # experiments.report rebuilds it from metrics and configs alone (the kept results).
+    from experiments import report
+
+    for run in out.rglob("checkpoints"):
+        shutil.rmtree(run)
+    rebuilt = report.main(report.ReportConfig(path=out))
+    assert rebuilt.split("\n\n")[0] == table.split("\n\n")[0]
+
+
+def test_report_of_a_folder_of_experiments(tmp_path):
+    from experiments import report
+
+    kept = pathlib.Path(__file__).resolve().parents[2] / "experiments/results/hand_reach"
+    shutil.copytree(kept, tmp_path / "hand_reach")
+    table = report.main(report.ReportConfig(path=tmp_path / "hand_reach", thresholds=(0.1,)))
+    assert table.count("cvae_") == 4 and "| 5 |" in table  # vanilla: 5 seeds
+    assert (tmp_path / "hand_reach" / "report.png").stat().st_size > 1000
+    assert (tmp_path / "hand_reach" / "report.csv").read_text().count("\n") == 5
 
 
 def _cvae_state(run):

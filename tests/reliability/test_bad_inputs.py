@@ -6,6 +6,7 @@ import json
 import os
 import pathlib
 import pickle
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -29,11 +30,18 @@ def _config(run_root, **overrides) -> TrainConfig:
     return tiny_config(run_root, **{"epochs": 1, **overrides})
 
 
-@pytest.fixture
-def run(tmp_path) -> TrainConfig:
-    """A finished one-epoch run."""
-    config = _config(tmp_path)
+@pytest.fixture(scope="module")
+def pristine_run(tmp_path_factory) -> TrainConfig:
+    config = _config(tmp_path_factory.mktemp("pristine"))
     train(config, progress=False)
+    return config
+
+
+@pytest.fixture
+def run(tmp_path, pristine_run) -> TrainConfig:
+    """A finished one-epoch run of this test's own (a copy of one trained once per module)."""
+    config = dataclasses.replace(pristine_run, run_root=tmp_path / "runs")
+    shutil.copytree(pristine_run.run_dir, config.run_dir)
     return config
 
 
@@ -219,8 +227,6 @@ def test_a_run_that_failed_before_its_first_epoch_does_not_block_the_next(tmp_pa
 
 @nothing_lost
 def test_kept_results_without_checkpoints_are_not_replaced_silently(run):
-    import shutil
-
     shutil.rmtree(run.run_dir / "checkpoints")
     before = _snapshot(run.run_dir)
     with pytest.raises(io.RunDirectoryExistsError):

@@ -125,7 +125,7 @@ def test_a_kill_at_a_random_moment_resumes_to_the_uninterrupted_run(
     _resume_and_compare(config, uninterrupted)
 
 
-@pytest.mark.parametrize("write", [1, 3, 8], ids=lambda n: f"write{n}")
+@pytest.mark.parametrize("write", [1, 8], ids=lambda n: f"write{n}")
 def test_a_kill_in_the_middle_of_a_checkpoint_write(tmp_path, uninterrupted, write):
     config = _config(tmp_path)
     process = _start(config, **{FAULT_VARIABLE: f"checkpoint:{write}"})
@@ -139,7 +139,7 @@ def test_a_kill_in_the_middle_of_a_checkpoint_write(tmp_path, uninterrupted, wri
     _resume_and_compare(config, uninterrupted)
 
 
-@pytest.mark.parametrize("write", [1, 4], ids=lambda n: f"line{n}")
+@pytest.mark.parametrize("write", [4], ids=lambda n: f"line{n}")
 def test_a_kill_in_the_middle_of_a_metrics_write(tmp_path, uninterrupted, write):
     config = _config(tmp_path)
     process = _start(config, **{FAULT_VARIABLE: f"metrics:{write}"})

@@ -35,7 +35,8 @@ class CVAEConfig:
     time_decay: float = 0.0
     """Weight exp(-time_decay x steps until the goal is reached): favour fast successes."""
     weight_temperature: float = 1.0
-    """Temperature of the return-to-go weights of `data=all_weighted`."""
+    """Temperature of the return-to-go weights of `data=all_weighted`, in units of the
+    batch's standard deviation of returns (a row one deviation higher weighs e^T times more)."""
     frozen: bool = False
     """Keep the CVAE's parameters fixed (a CVAE carried over from another run)."""
     init_from: str | None = None

@@ -7,7 +7,7 @@ it keeps every transition whose goal is met later, which for a `future` hindsigh
 construction (t' = the relabelling step), so it keeps nearly every transition, exploration
 noise included; on Push most hindsight goals are the block's unmoved position, met whatever the
 arm did. The dense-reward variant weights every transition by normalised exp(temperature x
-discounted return-to-go) under the task's `reward_fn`.
+the discounted return-to-go standardised over the batch) under the task's `reward_fn`.
 """
 
 import jax
@@ -54,6 +54,19 @@ def return_to_go(episodes: Episodes, episode, step, goal, reward_fn, discount: f
     return jnp.sum(jnp.where(mask, rewards * discount**exponent, 0.0), axis=-1)
 
 
+def return_weights(returns, temperature: float):
+    """Softmax weights [B] (mean 1) of returns [B], standardised over the batch first.
+
+    Returns of tens of units (sparse or distance rewards over 50 steps) would put nearly all
+    the weight on a few rows at temperature 1; in units of the batch's standard deviation the
+    temperature means the same on every task and reward scale: a row one standard deviation
+    above another weighs exp(temperature) times as much.
+    """
+    spread = jnp.std(returns)
+    scaled = (returns - jnp.mean(returns)) / jnp.maximum(spread, 1e-6)
+    return jax.nn.softmax(temperature * scaled) * returns.shape[0]
+
+
 def transition_weights(config, episodes, episode, step, goal, success_fn, reward_fn, discount):
     """CVAE weights [B] (mean 1 over the kept transitions), by `config.data`."""
     if config.data in ("reached", "unmet_then_reached"):
@@ -66,8 +79,7 @@ def transition_weights(config, episodes, episode, step, goal, success_fn, reward
         return weights
     if config.data == "all_weighted":
         returns = return_to_go(episodes, episode, step, goal, reward_fn, discount)
-        logits = config.weight_temperature * returns
-        return jax.nn.softmax(logits) * returns.shape[0]
+        return return_weights(returns, config.weight_temperature)
     raise ValueError(f"unknown CVAE data setting {config.data!r}")
 
 

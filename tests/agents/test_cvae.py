@@ -373,3 +373,17 @@ def test_q_filter_keeps_the_term_only_where_the_prior_is_rated_higher():
     np.testing.assert_allclose(grad_prior, 0.0)
     with pytest.raises(ValueError, match="q_filter"):
         CVAEConfig(enabled=True, q_filter=True).validate()
+
+
+def test_return_weights_mean_the_same_at_every_reward_scale():
+    returns = jnp.array([-40.0, -30.0, -10.0, 0.0])
+    for function in (cvae_data.return_weights, jax.jit(cvae_data.return_weights)):
+        weights = function(returns, 1.0)
+        assert float(jnp.mean(weights)) == pytest.approx(1.0, rel=1e-5)
+        np.testing.assert_allclose(function(returns / 20.0, 1.0), weights, rtol=1e-5)
+        assert np.all(np.diff(np.asarray(weights)) > 0)  # higher return, more weight
+    # One standard deviation apart: exp(temperature) times the weight.
+    pair = cvae_data.return_weights(jnp.array([0.0, 2.0]), 0.7)
+    assert float(pair[1] / pair[0]) == pytest.approx(np.exp(0.7 * 2.0), rel=1e-4)
+    flat = cvae_data.return_weights(jnp.zeros(5), 1.0)
+    np.testing.assert_allclose(flat, 1.0)

@@ -11,15 +11,41 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 if os.environ["MUJOCO_GL"] == "egl":
     os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
 
+from typing import TYPE_CHECKING  # noqa: E402
+
 import numpy as np  # noqa: E402
-from dm_control import composer  # noqa: E402
 
-from tasks import fetch, hand  # noqa: E402, F401  (register the tasks)
-from tasks.common import registry  # noqa: E402
+if TYPE_CHECKING:
+    from dm_control import composer
 
-ALL = registry.names()
-TAGS = registry.tags()
-names_by_tag = registry.names_by_tag
+# The task modules (and with them dm_control and mujoco) load on first use of the registry, so
+# that `tasks.common.goals` (GoalSpec, the reward functions) and `tasks.goal_settings` import
+# without them: a learner needs no physics.
+_REGISTRY_NAMES = ("ALL", "TAGS", "names_by_tag", "fetch", "hand")
+
+
+def _registry():
+    import importlib
+
+    fetch = importlib.import_module("tasks.fetch")  # registers the tasks
+    hand = importlib.import_module("tasks.hand")
+    registry = importlib.import_module("tasks.common.registry")
+
+    globals().update(
+        ALL=registry.names(),
+        TAGS=registry.tags(),
+        names_by_tag=registry.names_by_tag,
+        fetch=fetch,
+        hand=hand,
+    )
+    return registry
+
+
+def __getattr__(name: str):
+    if name in _REGISTRY_NAMES:
+        _registry()
+        return globals()[name]
+    raise AttributeError(f"module 'tasks' has no attribute {name!r}")
 
 
 def make_task(name: str, **kwargs):
@@ -28,14 +54,14 @@ def make_task(name: str, **kwargs):
     Raises:
         ValueError: unknown name (the message lists close matches) or a bad setting.
     """
-    constructor = registry.constructor(name)
+    constructor = _registry().constructor(name)
     try:
         return constructor(**kwargs)
     except TypeError as error:
         raise ValueError(f"bad settings for task {name!r}: {error}") from None
 
 
-def load(name: str, seed: int | None = None, **kwargs) -> composer.Environment:
+def load(name: str, seed: int | None = None, **kwargs) -> "composer.Environment":
     """Builds task `name` as a composer environment with dict observations.
 
     Args:
@@ -52,6 +78,8 @@ def load(name: str, seed: int | None = None, **kwargs) -> composer.Environment:
         or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) and seed >= 0)
     ):
         raise ValueError(f"seed must be None or a non-negative integer, got {seed!r}")
+    from dm_control import composer
+
     task = make_task(name, **kwargs)
     return composer.Environment(
         task,

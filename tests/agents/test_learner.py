@@ -256,3 +256,15 @@ def test_saturated_fraction_reports_an_actor_stuck_at_its_bounds():
     stuck = state._replace(actor_params=jax.tree.map(lambda w: 100.0 * w, state.actor_params))
     _, pinned = learner.sgd_step(stuck, batch)
     assert float(pinned["actor/saturated_fraction"]) > 0.95
+
+
+def test_the_learner_imports_without_the_physics():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, agents.ddpg_her.learning, tasks.goal_settings; "
+        "assert 'dm_control' not in sys.modules and 'mujoco' not in sys.modules, 'physics'"
+    )
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr[-500:]

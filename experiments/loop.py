@@ -98,26 +98,49 @@ class Agent:
         return policy
 
 
-def collect(env: BatchedGoalEnv, agent: Agent, params: PolicyParams, key, explore: bool, act=None):
+def collect(
+    env: BatchedGoalEnv,
+    agent: Agent,
+    params: PolicyParams,
+    key,
+    explore: bool,
+    act=None,
+    timings: dict | None = None,
+):
     """Runs one episode in every copy of `env`, acting with `act` (default: `agent.act`).
+
+    Args:
+        timings: if given, seconds are added to its "physics" (reset and steps of the
+            environments) and "acting" (the policy, host-device copies included) entries.
 
     Returns:
         `(Episodes [num_envs, ...] as NumPy, final-step success [num_envs], key)`.
     """
+    clock = time.perf_counter
+    physics_seconds, acting_seconds = 0.0, 0.0
+    start = clock()
     observation = env.reset()
+    physics_seconds += clock() - start
     observations, achieved, actions = [observation.observation], [observation.achieved_goal], []
     desired = observation.desired_goal
     success = np.zeros(env.num_envs, np.float32)
     act = agent.act if act is None else act
     for _ in range(env.goal_spec.episode_length):
+        start = clock()
         key, act_key = jax.random.split(key)
         action = np.asarray(
             act(params, observation.observation, observation.desired_goal, act_key, explore)
         )
+        middle = clock()
         observation, _, success = env.step(action)
+        physics_seconds += clock() - middle
+        acting_seconds += middle - start
         observations.append(observation.observation)
         achieved.append(observation.achieved_goal)
         actions.append(action)
+    if timings is not None:
+        timings["physics"] = timings.get("physics", 0.0) + physics_seconds
+        timings["acting"] = timings.get("acting", 0.0) + acting_seconds
     length = env.goal_spec.episode_length
     episodes = Episodes(
         observation=np.stack(observations, axis=1),
@@ -280,22 +303,35 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         total=config.epochs,
     )
     record = kept_records[-1] if kept_records else {}
+    checkpoint_seconds = 0.0
+    clock = time.perf_counter
     for epoch in bar:
-        epoch_start = time.perf_counter()
+        epoch_start = clock()
         cycle_metrics, train_success = [], []
+        timings = {"physics": 0.0, "acting": 0.0}
+        store_seconds, learner_seconds = 0.0, 0.0
         for _ in range(config.cycles):
             episodes, success, act_key = collect(
-                train_env, agent, policy_params(state), act_key, explore=True
+                train_env, agent, policy_params(state), act_key, explore=True, timings=timings
             )
+            start = clock()
             replay = agent.add(replay, episodes)
             state = agent.update_normalizer(state, episodes)
-            state, metrics = agent.train_cycle(state, replay)
+            jax.block_until_ready((replay, state))
+            middle = clock()
+            # HER sampling, the SGD steps and the target update: one jitted call. Waiting for
+            # it here charges its time to the learner, not to the next acting step.
+            state, metrics = jax.block_until_ready(agent.train_cycle(state, replay))
+            learner_seconds += clock() - middle
+            store_seconds += middle - start
             cycle_metrics.append(metrics)
             train_success.append(np.mean(success, dtype=np.float64))
             env_steps += episode_steps
+        start = clock()
         _, eval_success, _ = collect(eval_env, agent, policy_params(state), act_key, False)
+        eval_seconds = clock() - start
         metrics = jax.tree.map(lambda *x: float(np.mean(x)), *cycle_metrics)
-        epoch_seconds = time.perf_counter() - epoch_start
+        epoch_seconds = clock() - epoch_start
         elapsed += epoch_seconds
         record = {
             "epoch": epoch,
@@ -305,6 +341,14 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             "train/success_rate": float(np.mean(train_success, dtype=np.float64)),
             "eval/success_rate": float(np.mean(eval_success, dtype=np.float64)),
             "time/env_steps_per_second": config.cycles * episode_steps / epoch_seconds,
+            # Where the epoch's time went (s); checkpointing is the previous epoch's (it is
+            # written after the record), the final video is in the run's summary.
+            "time/physics": timings["physics"],
+            "time/acting": timings["acting"],
+            "time/replay_and_normalizer": store_seconds,
+            "time/learner": learner_seconds,
+            "time/evaluation": eval_seconds,
+            "time/checkpoint": checkpoint_seconds,
             **metrics,
         }
         record = {key: io._plain(value) for key, value in record.items()}
@@ -316,6 +360,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             "state": state,
             "eval_success": record["eval/success_rate"],
         }
+        start = clock()
         if record["eval/success_rate"] >= best_success:
             best_success = record["eval/success_rate"]
             io.save_checkpoint(run_dir / "checkpoints" / io.BEST, payload)
@@ -333,6 +378,9 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         )
         # After the checkpoint: a resume takes this epoch's line from the checkpoint.
         log.write(record)
+        checkpoint_seconds = clock() - start
+        if progress:
+            bar.write(_time_line(epoch, record))
         bar.set_postfix(
             success=f"{record['eval/success_rate']:.2f}",
             steps=env_steps,
@@ -345,7 +393,9 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             break
     bar.close()
 
+    start = time.perf_counter()
     outputs = finish_run(config, agent, state)
+    outputs["finish_seconds"] = time.perf_counter() - start
     return {
         "run_dir": str(run_dir),
         "final_eval_success": record.get("eval/success_rate"),
@@ -355,6 +405,26 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
         "trace_counts": dict(agent.trace_counts),
         **outputs,
     }
+
+
+TIME_KEYS = (
+    "physics",
+    "acting",
+    "replay_and_normalizer",
+    "learner",
+    "evaluation",
+    "checkpoint",
+)
+
+
+def _time_line(epoch: int, record: dict) -> str:
+    """One line of where an epoch's time went, in seconds and shares of the epoch."""
+    total = sum(record[f"time/{key}"] for key in TIME_KEYS) or 1.0
+    parts = [
+        f"{key} {record[f'time/{key}']:.1f}s ({record[f'time/{key}'] / total:.0%})"
+        for key in TIME_KEYS
+    ]
+    return f"epoch {epoch}: " + ", ".join(parts)
 
 
 def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:

@@ -35,6 +35,14 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     ):
         assert key in records[-1]
     assert records[-1]["env_steps"] == 3 * 2 * 2 * 50
+    # Where each epoch's time went: every part measured, together no more than the epoch.
+    from experiments.loop import TIME_KEYS
+
+    for record in records[1:]:
+        parts = [record[f"time/{key}"] for key in TIME_KEYS]
+        assert min(parts) >= 0 and record["time/physics"] > 0 and record["time/learner"] > 0
+    epoch_2 = records[2]["wall_clock"] - records[1]["wall_clock"]
+    assert sum(records[2][f"time/{key}"] for key in TIME_KEYS if key != "checkpoint") <= epoch_2
     assert (run / "checkpoints" / "latest.npz").exists()
     assert (run / "checkpoints" / "best.npz").exists()
     assert (run / "success_rate.png").stat().st_size > 1000

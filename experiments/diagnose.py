@@ -28,7 +28,6 @@ from agents.ddpg_her import her
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import SATURATED, kl_weight, policy_params
-from agents.ddpg_her.networks import make_networks
 from experiments import (
     cli,  # noqa: E402
     io,
@@ -96,7 +95,7 @@ def main(config: DiagnoseConfig) -> dict:
     )
     params = policy_params(state)
     action = np.asarray(agent.learner.policy(params, batch.observation, batch.goal))
-    critic = make_networks(agent_config, goal_spec.action_dim).critic_apply
+    critic = agent.learner.parts.networks.critic_apply  # the learner's own critic
     inputs = agent.learner.preprocess(params, batch.observation, batch.goal)
     critic_pull = np.asarray(  # dQ/da at the actor's action, per transition
         jax.grad(lambda a: jnp.sum(critic(state.critic_params, inputs, a)))(jnp.asarray(action))

@@ -42,37 +42,17 @@ class Agent:
             self.trace_counts["train_cycle"] += 1  # runs only while tracing
             return self.learner.train_cycle(state, replay)
 
-        cvae_config = config.cvae
+        learner = self.learner
 
         def act(params: PolicyParams, observation, goal, key, explore: bool):
             self.trace_counts["act"] += 1
-            action = self.learner.policy(params, observation, goal)
             if explore:
-                noise_eps, random_eps = config.noise_eps, config.random_eps
-                if cvae_config.variance_exploration:
-                    sample_key, key = jax.random.split(key)
-                    condition = self.learner.cvae_condition(params, observation, goal)
-                    samples = self.learner.cvae.sample(
-                        params.cvae_params, condition, sample_key, cvae_config.exploration_samples
-                    )
-                    scale = acting.variance_noise_scale(
-                        samples, params.cvae_variance_mean, cvae_config.noise_scale_range
-                    )
-                    noise_eps = noise_eps * scale
-                    if cvae_config.scale_random_eps:
-                        random_eps = jnp.clip(random_eps * scale.mean(-1, keepdims=True), 0, 1)
-                action = acting.explore(key, action, noise_eps, random_eps, config.max_u)
-            return action
+                return acting.behaviour_action(learner, params, observation, goal, key)
+            return acting.evaluation_action(learner, params, observation, goal, key)
 
         def cvae_act(params: PolicyParams, observation, goal, key, explore: bool = False):
-            # The CVAE alone as a policy: the mean of `kl_samples` actions drawn from
-            # p(a | s, g), the mean the moment-matched KL pulls the actor toward.
             del explore
-            condition = self.learner.cvae_condition(params, observation, goal)
-            samples = self.learner.cvae.sample(
-                params.cvae_params, condition, key, cvae_config.kl_samples
-            )
-            return jnp.clip(jnp.mean(samples, axis=0), -config.max_u, config.max_u)
+            return acting.cvae_action(learner, params, observation, goal, key)
 
         self.train_cycle = jax.jit(train_cycle)
         self.act = jax.jit(act, static_argnames="explore")

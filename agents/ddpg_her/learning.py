@@ -7,6 +7,7 @@ Polyak update of the targets, as in baselines.
 """
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 from typing import NamedTuple
@@ -21,7 +22,7 @@ from agents.cvae import losses as cvae_losses
 from agents.cvae.learning import CVAE, CVAEState, make_cvae
 from agents.ddpg_her import her, losses
 from agents.ddpg_her.config import DDPGConfig
-from agents.ddpg_her.networks import make_networks
+from agents.ddpg_her.networks import Networks, make_networks
 from agents.ddpg_her.replay import ReplayState
 from agents.types import Episodes, Transitions
 from tasks.common.goals import GoalSpec
@@ -84,6 +85,7 @@ class Learner:
     config: DDPGConfig
     goal_spec: GoalSpec
     cvae: CVAE | None = None
+    parts: "Parts | None" = None
 
 
 def policy_params(state: TrainingState) -> PolicyParams:
@@ -117,270 +119,370 @@ def kl_weight(config: DDPGConfig, state: TrainingState):
     return alpha
 
 
-def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
-    """Builds the learner's pure functions for a task's GoalSpec."""
+@dataclasses.dataclass(frozen=True)
+class Parts:
+    """What the learner's functions are built from (fixed for a run): its settings, the
+    task's GoalSpec, the networks, the optimisers and the CVAE (or None)."""
+
+    config: DDPGConfig
+    goal_spec: GoalSpec
+    networks: Networks
+    actor_optimizer: optax.GradientTransformation
+    critic_optimizer: optax.GradientTransformation
+    discount: float
+    cvae: CVAE | None
+
+    @property
+    def use_kl(self) -> bool:
+        return self.cvae is not None and self.config.cvae.kl_weight > 0
+
+
+def make_parts(config: DDPGConfig, goal_spec: GoalSpec) -> Parts:
+    """Builds the networks, optimisers and CVAE of a run."""
     config.validate()
-    networks = make_networks(config, goal_spec.action_dim)
-    discount = config.discount(goal_spec.episode_length)
     cvae_config = config.cvae
     condition_dim = goal_spec.observation_dim + goal_spec.goal_dim
     cvae = (
         make_cvae(cvae_config, condition_dim, goal_spec.action_dim) if cvae_config.enabled else None
     )
-    use_kl = cvae is not None and cvae_config.kl_weight > 0
-    actor_optimizer = optax.adam(config.actor_learning_rate)
-    critic_optimizer = optax.adam(config.critic_learning_rate)
+    return Parts(
+        config=config,
+        goal_spec=goal_spec,
+        networks=make_networks(config, goal_spec.action_dim),
+        actor_optimizer=optax.adam(config.actor_learning_rate),
+        critic_optimizer=optax.adam(config.critic_learning_rate),
+        discount=config.discount(goal_spec.episode_length),
+        cvae=cvae,
+    )
 
-    def normalise(observation_stats, goal_stats, observation, goal):
-        clip, eps = config.clip_obs, config.norm_eps
-        observation = normalization.normalize(
-            observation_stats, jnp.clip(observation, -clip, clip), eps, config.norm_clip
-        )
-        goal = normalization.normalize(
-            goal_stats, jnp.clip(goal, -clip, clip), eps, config.norm_clip
-        )
-        return jnp.concatenate([observation, goal], axis=-1)
 
-    def preprocess(params, observation, goal):
-        return normalise(params.observation_stats, params.goal_stats, observation, goal)
+def normalise(config: DDPGConfig, observation_stats, goal_stats, observation, goal):
+    """Clipped, normalised `[observation, goal]`: `[B, O + G]` (baselines' preprocessing)."""
+    clip, eps = config.clip_obs, config.norm_eps
+    observation = normalization.normalize(
+        observation_stats, jnp.clip(observation, -clip, clip), eps, config.norm_clip
+    )
+    goal = normalization.normalize(goal_stats, jnp.clip(goal, -clip, clip), eps, config.norm_clip)
+    return jnp.concatenate([observation, goal], axis=-1)
 
-    def cvae_condition(params, observation, goal):
-        if params.cvae_stats is None:
-            return preprocess(params, observation, goal)
-        return normalise(*params.cvae_stats, observation, goal)
 
-    def policy(params: PolicyParams, observation, goal):
-        return networks.actor_apply(params.actor_params, preprocess(params, observation, goal))
+def preprocess(parts: Parts, params, observation, goal):
+    """The actor's and critic's input from the run's own normaliser statistics."""
+    return normalise(parts.config, params.observation_stats, params.goal_stats, observation, goal)
 
-    def init(key) -> TrainingState:
-        actor_key, critic_key, state_key = jax.random.split(key, 3)
-        inputs = jnp.zeros((1, goal_spec.observation_dim + goal_spec.goal_dim))
-        actor_params = networks.actor_init(actor_key, inputs)
-        critic_params = networks.critic_init(
-            critic_key, inputs, jnp.zeros((1, goal_spec.action_dim))
-        )
-        return TrainingState(
-            actor_params=actor_params,
-            critic_params=critic_params,
-            target_actor_params=actor_params,
-            target_critic_params=critic_params,
-            actor_opt_state=actor_optimizer.init(actor_params),
-            critic_opt_state=critic_optimizer.init(critic_params),
-            observation_stats=normalization.init_statistics(goal_spec.observation_dim),
-            goal_stats=normalization.init_statistics(goal_spec.goal_dim),
-            key=state_key,
-            steps=jnp.zeros((), jnp.int32),
-            cvae_state=None if cvae is None else cvae.init(jax.random.fold_in(key, 7)),
-            kl_log_alpha=(
-                jnp.log(jnp.asarray(max(cvae_config.kl_weight, 1e-8), jnp.float32))
-                if use_kl
-                else None
-            ),
-            cvae_stats=(
-                (
-                    normalization.init_statistics(goal_spec.observation_dim),
-                    normalization.init_statistics(goal_spec.goal_dim),
-                )
-                if cvae is not None and cvae_config.init_from
-                else None
-            ),
-        )
 
-    def kl_term(cvae_params, condition, policy_mean, key):
-        """KL(pi~ || p(a | s, g)) per example [B]; the CVAE gets no gradient."""
-        cvae_params = jax.lax.stop_gradient(cvae_params)
-        std = cvae_config.policy_std
-        if cvae_config.kl_estimator == "moment":
-            samples = cvae.sample(cvae_params, condition, key, cvae_config.kl_samples)
-            return cvae_losses.moment_matched_kl(policy_mean, std, samples)
+def cvae_condition(parts: Parts, params, observation, goal):
+    """The CVAE's condition: with a carried-over CVAE's own statistics where it has them."""
+    if params.cvae_stats is None:
+        return preprocess(parts, params, observation, goal)
+    return normalise(parts.config, *params.cvae_stats, observation, goal)
 
-        def log_prob(actions, sample_key):
-            return cvae.log_prob(cvae_params, condition, actions, sample_key)
 
-        return cvae_losses.monte_carlo_kl(policy_mean, std, log_prob, key, cvae_config.kl_samples)
+def policy(parts: Parts, params: PolicyParams, observation, goal):
+    """The deterministic policy mu(s, g): `[B, A]`."""
+    return parts.networks.actor_apply(
+        params.actor_params, preprocess(parts, params, observation, goal)
+    )
 
-    def sgd_step(state: TrainingState, batch: Transitions, cvae_weights=None):
-        params = policy_params(state)
-        key, cvae_key, kl_key = jax.random.split(state.key, 3)
-        state = state._replace(key=key)
-        inputs = preprocess(params, batch.observation, batch.goal)
-        next_inputs = preprocess(params, batch.next_observation, batch.goal)
-        next_action = networks.actor_apply(state.target_actor_params, next_inputs)
-        next_q = networks.critic_apply(state.target_critic_params, next_inputs, next_action)
-        target = losses.critic_target(batch.reward, next_q, discount, config.clip_return)
 
-        def critic_loss_fn(critic_params):
-            q = networks.critic_apply(critic_params, inputs, batch.action)
-            return losses.critic_loss(q, target), q
-
-        # The CVAE's rows: the first `cvae.batch_size` of the random batch (all by default).
-        rows = slice(None, cvae_config.batch_size)
-        condition = jax.lax.stop_gradient(
-            inputs[rows]
-            if state.cvae_stats is None
-            else cvae_condition(state, batch.observation[rows], batch.goal[rows])
-        )
-        alpha = kl_weight(config, state) if use_kl else 0.0
-        q_filter = None
-        if use_kl and cvae_config.q_filter:
-            # The critic compares the CVAE's mean action with the actor's current one; states
-            # where the prior is not better get no KL (no gradient through the comparison).
-            filter_key = jax.random.fold_in(kl_key, 1)
-            prior_samples = cvae.sample(
-                jax.lax.stop_gradient(state.cvae_state.params),
-                condition,
-                filter_key,
-                cvae_config.kl_samples,
+def init(parts: Parts, key) -> TrainingState:
+    """A fresh TrainingState."""
+    config, goal_spec, networks, cvae = parts.config, parts.goal_spec, parts.networks, parts.cvae
+    cvae_config = config.cvae
+    actor_key, critic_key, state_key = jax.random.split(key, 3)
+    inputs = jnp.zeros((1, goal_spec.observation_dim + goal_spec.goal_dim))
+    actor_params = networks.actor_init(actor_key, inputs)
+    critic_params = networks.critic_init(critic_key, inputs, jnp.zeros((1, goal_spec.action_dim)))
+    return TrainingState(
+        actor_params=actor_params,
+        critic_params=critic_params,
+        target_actor_params=actor_params,
+        target_critic_params=critic_params,
+        actor_opt_state=parts.actor_optimizer.init(actor_params),
+        critic_opt_state=parts.critic_optimizer.init(critic_params),
+        observation_stats=normalization.init_statistics(goal_spec.observation_dim),
+        goal_stats=normalization.init_statistics(goal_spec.goal_dim),
+        key=state_key,
+        steps=jnp.zeros((), jnp.int32),
+        cvae_state=None if cvae is None else cvae.init(jax.random.fold_in(key, 7)),
+        kl_log_alpha=(
+            jnp.log(jnp.asarray(max(cvae_config.kl_weight, 1e-8), jnp.float32))
+            if parts.use_kl
+            else None
+        ),
+        cvae_stats=(
+            (
+                normalization.init_statistics(goal_spec.observation_dim),
+                normalization.init_statistics(goal_spec.goal_dim),
             )
-            prior_action = jnp.clip(jnp.mean(prior_samples, axis=0), -config.max_u, config.max_u)
-            actor_action = networks.actor_apply(state.actor_params, inputs[rows])
-            q_filter = (
-                networks.critic_apply(state.critic_params, inputs[rows], prior_action),
-                networks.critic_apply(state.critic_params, inputs[rows], actor_action),
+            if cvae is not None and cvae_config.init_from
+            else None
+        ),
+    )
+
+
+def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key):
+    """KL(pi~ || p(a | s, g)) per example `[B]`, pi~ = N(mu, policy_std^2); the CVAE gets no
+    gradient. Estimators: closed form against a moment-matched Gaussian of CVAE samples, or
+    Monte Carlo with log p from the IWAE bound."""
+    cvae, cvae_config = parts.cvae, parts.config.cvae
+    cvae_params = jax.lax.stop_gradient(cvae_params)
+    std = cvae_config.policy_std
+    if cvae_config.kl_estimator == "moment":
+        samples = cvae.sample(cvae_params, condition, key, cvae_config.kl_samples)
+        return cvae_losses.moment_matched_kl(policy_mean, std, samples)
+
+    def log_prob(actions, sample_key):
+        return cvae.log_prob(cvae_params, condition, actions, sample_key)
+
+    return cvae_losses.monte_carlo_kl(policy_mean, std, log_prob, key, cvae_config.kl_samples)
+
+
+def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key):
+    """`(Q(s, g, a_cvae), Q(s, g, mu(s, g)))` `[B]` of the Q-filter: the critic's rating of
+    the CVAE's mean action (of `kl_samples` samples) and of the actor's current action."""
+    config, networks = parts.config, parts.networks
+    prior_samples = parts.cvae.sample(
+        jax.lax.stop_gradient(state.cvae_state.params), condition, key, config.cvae.kl_samples
+    )
+    prior_action = jnp.clip(jnp.mean(prior_samples, axis=0), -config.max_u, config.max_u)
+    actor_action = networks.actor_apply(state.actor_params, inputs)
+    return (
+        networks.critic_apply(state.critic_params, inputs, prior_action),
+        networks.critic_apply(state.critic_params, inputs, actor_action),
+    )
+
+
+def critic_target(parts: Parts, state: TrainingState, next_inputs, reward):
+    """The clipped TD target `[B]` from the target networks (baselines' HER target)."""
+    networks = parts.networks
+    next_action = networks.actor_apply(state.target_actor_params, next_inputs)
+    next_q = networks.critic_apply(state.target_critic_params, next_inputs, next_action)
+    return losses.critic_target(reward, next_q, parts.discount, parts.config.clip_return)
+
+
+def actor_loss(
+    parts: Parts,
+    actor_params,
+    state: TrainingState,
+    inputs,
+    condition,
+    alpha,
+    kl_key,
+    q_filter=None,
+):
+    """The actor's loss: -Q + action L2 (baselines), plus alpha x the policy KL to the CVAE
+    on the CVAE's rows (Q-filtered where `q_filter` gives the critic's two ratings).
+
+    Returns:
+        `(loss, (mean Q of the policy, policy KL, share kept by the Q-filter, saturated [A]))`.
+    """
+    config, networks = parts.config, parts.networks
+    rows = slice(None, config.cvae.batch_size)
+    action = networks.actor_apply(actor_params, inputs)
+
+    def q_sum(a):
+        return jnp.sum(networks.critic_apply(state.critic_params, inputs, a))
+
+    q_policy, dq_da = jax.value_and_grad(q_sum)(action)
+    loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
+    kl, kept = jnp.zeros(()), jnp.ones(())
+    if parts.use_kl:
+        per_state = policy_kl(parts, state.cvae_state.params, condition, action[rows], kl_key)
+        kl = jnp.mean(per_state)
+        term = kl
+        if q_filter is not None:
+            term, kept = cvae_losses.q_filtered_mean(per_state, *q_filter)
+        loss = loss + alpha * term
+    # Actions pinned at the tanh's bounds pass (almost) no gradient back to the actor.
+    saturated = jnp.mean(jnp.abs(action) > SATURATED * config.max_u, axis=0)
+    return loss, (q_policy / action.shape[0], kl, kept, saturated)
+
+
+def tuned_log_alpha(log_alpha, kl, target: float, learning_rate: float):
+    """One step of alpha's tuning toward a target KL (as SPiRL tunes its prior weight): up
+    while the KL exceeds the target, down below it. The clip keeps alpha finite where the
+    target is below the KL's floor (the part mu cannot remove: pi~'s fixed std against the
+    prior's spread)."""
+    log_alpha = log_alpha + learning_rate * (jax.lax.stop_gradient(kl) - target)
+    return jnp.clip(log_alpha, *KL_LOG_ALPHA_RANGE)
+
+
+def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None):
+    """One SGD step of the critic, the actor and (if any) the CVAE on one HER batch.
+
+    Returns:
+        `(state, metrics)`.
+    """
+    config, networks, cvae = parts.config, parts.networks, parts.cvae
+    cvae_config = config.cvae
+    params = policy_params(state)
+    key, cvae_key, kl_key = jax.random.split(state.key, 3)
+    state = state._replace(key=key)
+    inputs = preprocess(parts, params, batch.observation, batch.goal)
+    next_inputs = preprocess(parts, params, batch.next_observation, batch.goal)
+    target = critic_target(parts, state, next_inputs, batch.reward)
+
+    def critic_loss_fn(critic_params):
+        q = networks.critic_apply(critic_params, inputs, batch.action)
+        return losses.critic_loss(q, target), q
+
+    # The CVAE's rows: the first `cvae.batch_size` of the random batch (all by default).
+    rows = slice(None, cvae_config.batch_size)
+    condition = jax.lax.stop_gradient(
+        inputs[rows]
+        if state.cvae_stats is None
+        else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
+    )
+    alpha = kl_weight(config, state) if parts.use_kl else 0.0
+    q_filter = None
+    if parts.use_kl and cvae_config.q_filter:
+        # States where the critic does not rate the prior's action higher get no KL.
+        q_filter = q_filter_values(
+            parts, state, inputs[rows], condition, jax.random.fold_in(kl_key, 1)
+        )
+
+    (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
+        state.critic_params
+    )
+    (loss_actor, (q_policy, kl, kept, saturated)), actor_grads = jax.value_and_grad(
+        actor_loss, argnums=1, has_aux=True
+    )(parts, state.actor_params, state, inputs, condition, alpha, kl_key, q_filter)
+    critic_updates, critic_opt_state = parts.critic_optimizer.update(
+        critic_grads, state.critic_opt_state
+    )
+    actor_updates, actor_opt_state = parts.actor_optimizer.update(
+        actor_grads, state.actor_opt_state
+    )
+    state = state._replace(
+        critic_params=optax.apply_updates(state.critic_params, critic_updates),
+        actor_params=optax.apply_updates(state.actor_params, actor_updates),
+        critic_opt_state=critic_opt_state,
+        actor_opt_state=actor_opt_state,
+        steps=state.steps + 1,
+    )
+    metrics = {
+        "loss/critic": critic_loss,
+        "loss/actor": loss_actor,
+        "q/mean": jnp.mean(q),
+        "q/policy": q_policy,
+        "q/target": jnp.mean(target),
+        # Fraction of the batch whose action is within 1% of max_u, in its most saturated
+        # dimension: near 1, the actor is stuck at its bounds.
+        "actor/saturated_fraction": jnp.max(saturated),
+        "her/relabelled_fraction": jnp.mean(batch.relabelled.astype(jnp.float32)),
+        "her/reward": jnp.mean(batch.reward),
+    }
+    if cvae is not None:
+        weights = jnp.ones_like(batch.reward) if cvae_weights is None else cvae_weights
+        cvae_state, cvae_metrics = cvae.train_step(
+            state.cvae_state, condition, batch.action[rows], weights[rows], cvae_key
+        )
+        state = state._replace(cvae_state=cvae_state)
+        metrics.update(cvae_metrics)
+        metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
+    if parts.use_kl:
+        metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
+        if q_filter is not None:
+            metrics["cvae/q_filter_fraction"] = kept
+        if cvae_config.kl_target is not None:
+            log_alpha = tuned_log_alpha(
+                state.kl_log_alpha, kl, cvae_config.kl_target, config.actor_learning_rate
             )
+            state = state._replace(kl_log_alpha=log_alpha)
+    return state, metrics
 
-        def actor_loss_fn(actor_params):
-            action = networks.actor_apply(actor_params, inputs)
 
-            def q_sum(a):
-                return jnp.sum(networks.critic_apply(state.critic_params, inputs, a))
+def target_update(parts: Parts, state: TrainingState) -> TrainingState:
+    """One Polyak step of the target networks (once per cycle, as baselines)."""
+    step = 1.0 - parts.config.polyak
+    return state._replace(
+        target_actor_params=optax.incremental_update(
+            state.actor_params, state.target_actor_params, step
+        ),
+        target_critic_params=optax.incremental_update(
+            state.critic_params, state.target_critic_params, step
+        ),
+    )
 
-            q_policy, dq_da = jax.value_and_grad(q_sum)(action)
-            loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
-            kl, kept = jnp.zeros(()), jnp.ones(())
-            if use_kl:
-                per_state = kl_term(state.cvae_state.params, condition, action[rows], kl_key)
-                kl = jnp.mean(per_state)
-                term = kl
-                if q_filter is not None:
-                    term, kept = cvae_losses.q_filtered_mean(per_state, *q_filter)
-                loss = loss + alpha * term
-            # Actions pinned at the tanh's bounds pass (almost) no gradient back to the actor.
-            saturated = jnp.mean(jnp.abs(action) > SATURATED * config.max_u, axis=0)
-            return loss, (q_policy / action.shape[0], kl, kept, saturated)
 
-        (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
-            state.critic_params
-        )
-        (actor_loss, (q_policy, kl, kept, saturated)), actor_grads = jax.value_and_grad(
-            actor_loss_fn, has_aux=True
-        )(state.actor_params)
-        critic_updates, critic_opt_state = critic_optimizer.update(
-            critic_grads, state.critic_opt_state
-        )
-        actor_updates, actor_opt_state = actor_optimizer.update(actor_grads, state.actor_opt_state)
-        state = state._replace(
-            critic_params=optax.apply_updates(state.critic_params, critic_updates),
-            actor_params=optax.apply_updates(state.actor_params, actor_updates),
-            critic_opt_state=critic_opt_state,
-            actor_opt_state=actor_opt_state,
-            steps=state.steps + 1,
-        )
-        metrics = {
-            "loss/critic": critic_loss,
-            "loss/actor": actor_loss,
-            "q/mean": jnp.mean(q),
-            "q/policy": q_policy,
-            "q/target": jnp.mean(target),
-            # Fraction of the batch whose action is within 1% of max_u, in its most saturated
-            # dimension: near 1, the actor is stuck at its bounds.
-            "actor/saturated_fraction": jnp.max(saturated),
-            "her/relabelled_fraction": jnp.mean(batch.relabelled.astype(jnp.float32)),
-            "her/reward": jnp.mean(batch.reward),
-        }
-        if cvae is not None:
-            weights = jnp.ones_like(batch.reward) if cvae_weights is None else cvae_weights
-            cvae_state, cvae_metrics = cvae.train_step(
-                state.cvae_state, condition, batch.action[rows], weights[rows], cvae_key
-            )
-            state = state._replace(cvae_state=cvae_state)
-            metrics.update(cvae_metrics)
-            metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
-        if use_kl:
-            metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
-            if q_filter is not None:
-                metrics["cvae/q_filter_fraction"] = kept
-            if cvae_config.kl_target is not None:
-                # As SPiRL: raise alpha while the KL exceeds its target, lower it below. The
-                # clip keeps alpha finite where the target is below the KL's floor (the part of
-                # the KL that mu cannot remove: pi~'s fixed std against the prior's spread).
-                log_alpha = state.kl_log_alpha + config.actor_learning_rate * (
-                    jax.lax.stop_gradient(kl) - cvae_config.kl_target
-                )
-                log_alpha = jnp.clip(log_alpha, *KL_LOG_ALPHA_RANGE)
-                state = state._replace(kl_log_alpha=log_alpha)
-        return state, metrics
+def train_cycle(parts: Parts, state: TrainingState, replay: ReplayState):
+    """`n_batches` x (HER sample from the replay + CVAE weights + SGD step) in a `lax.scan`,
+    then one target update.
 
-    def target_update(state: TrainingState) -> TrainingState:
-        step = 1.0 - config.polyak
-        return state._replace(
-            target_actor_params=optax.incremental_update(
-                state.actor_params, state.target_actor_params, step
-            ),
-            target_critic_params=optax.incremental_update(
-                state.critic_params, state.target_critic_params, step
-            ),
-        )
+    Returns:
+        `(state, metrics averaged over the cycle)`.
+    """
+    config, goal_spec = parts.config, parts.goal_spec
 
-    def train_cycle(state: TrainingState, replay: ReplayState):
-        def body(carry, _):
-            key, sample_key = jax.random.split(carry.key)
-            batch = her.sample_transitions(
-                sample_key,
-                replay,
-                config.batch_size,
-                config.replay_strategy,
-                config.future_p,
-                goal_spec.reward_fn,
-            )
-            weights = None
-            if cvae is not None:
-                weights = cvae_data.transition_weights(
-                    cvae_config,
-                    replay.episodes,
-                    batch.episode,
-                    batch.step,
-                    batch.goal,
-                    goal_spec.success_fn,
-                    goal_spec.reward_fn,
-                    discount,
-                )
-            return sgd_step(carry._replace(key=key), batch, weights)
-
-        state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
-        return target_update(state), jax.tree.map(jnp.mean, metrics)
-
-    def update_normalizer(state: TrainingState, episodes: Episodes) -> TrainingState:
-        # As baselines: statistics come from HER-relabelled samples of the new episodes.
-        count, length = episodes.action.shape[:2]
-        key, sample_key = jax.random.split(state.key)
-        batch = her.sample_from_episodes(
+    def body(carry, _):
+        key, sample_key = jax.random.split(carry.key)
+        batch = her.sample_transitions(
             sample_key,
-            episodes,
-            count * length,
+            replay,
+            config.batch_size,
             config.replay_strategy,
             config.future_p,
             goal_spec.reward_fn,
         )
-        clip = config.clip_obs
-        return state._replace(
-            key=key,
-            observation_stats=normalization.update(
-                state.observation_stats, jnp.clip(batch.observation, -clip, clip)
-            ),
-            goal_stats=normalization.update(state.goal_stats, jnp.clip(batch.goal, -clip, clip)),
-        )
+        weights = None
+        if parts.cvae is not None:
+            weights = cvae_data.transition_weights(
+                config.cvae,
+                replay.episodes,
+                batch.episode,
+                batch.step,
+                batch.goal,
+                goal_spec.success_fn,
+                goal_spec.reward_fn,
+                parts.discount,
+            )
+        return sgd_step(parts, carry._replace(key=key), batch, weights)
 
+    state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
+    return target_update(parts, state), jax.tree.map(jnp.mean, metrics)
+
+
+def update_normalizer(parts: Parts, state: TrainingState, episodes: Episodes) -> TrainingState:
+    """The normaliser statistics updated from HER-relabelled samples of the new episodes (as
+    baselines)."""
+    config = parts.config
+    count, length = episodes.action.shape[:2]
+    key, sample_key = jax.random.split(state.key)
+    batch = her.sample_from_episodes(
+        sample_key,
+        episodes,
+        count * length,
+        config.replay_strategy,
+        config.future_p,
+        parts.goal_spec.reward_fn,
+    )
+    clip = config.clip_obs
+    return state._replace(
+        key=key,
+        observation_stats=normalization.update(
+            state.observation_stats, jnp.clip(batch.observation, -clip, clip)
+        ),
+        goal_stats=normalization.update(state.goal_stats, jnp.clip(batch.goal, -clip, clip)),
+    )
+
+
+def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
+    """The learner's pure functions for a task's GoalSpec (the top-level functions above,
+    bound to this run's `Parts`)."""
+    parts = make_parts(config, goal_spec)
+    bind = functools.partial
     return Learner(
-        init=init,
-        preprocess=preprocess,
-        cvae_condition=cvae_condition,
-        policy=policy,
-        sgd_step=sgd_step,
-        train_cycle=train_cycle,
-        update_normalizer=update_normalizer,
-        target_update=target_update,
+        init=bind(init, parts),
+        preprocess=bind(preprocess, parts),
+        cvae_condition=bind(cvae_condition, parts),
+        policy=bind(policy, parts),
+        sgd_step=bind(sgd_step, parts),
+        train_cycle=bind(train_cycle, parts),
+        update_normalizer=bind(update_normalizer, parts),
+        target_update=bind(target_update, parts),
         config=config,
         goal_spec=goal_spec,
-        cvae=cvae,
+        cvae=parts.cvae,
+        parts=parts,
     )

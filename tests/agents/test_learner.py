@@ -268,3 +268,87 @@ def test_the_learner_imports_without_the_physics():
     )
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr[-500:]
+
+
+def _guided_parts_and_state(**cvae_settings):
+    from agents.cvae.config import CVAEConfig
+    from agents.ddpg_her import learning
+
+    cvae = CVAEConfig(enabled=True, hidden_sizes=(8,), kl_weight=0.5, kl_samples=4, **cvae_settings)
+    parts = learning.make_parts(dataclasses.replace(TINY, cvae=cvae), SPEC)
+    state = learning.init(parts, jax.random.PRNGKey(0))
+    batch = _transitions(np.random.default_rng(1))
+    params = learning.policy_params(state)
+    inputs = learning.preprocess(parts, params, batch.observation, batch.goal)
+    condition = learning.cvae_condition(parts, params, batch.observation, batch.goal)
+    return learning, parts, state, batch, inputs, condition
+
+
+def test_actor_loss_adds_the_kl_only_where_the_q_filter_keeps_the_state():
+    learning, parts, state, _, inputs, condition = _guided_parts_and_state(q_filter=True)
+    key = jax.random.PRNGKey(3)
+    batch_size = inputs.shape[0]
+
+    def loss(alpha, q_filter):
+        return learning.actor_loss(
+            parts, state.actor_params, state, inputs, condition, alpha, key, q_filter
+        )
+
+    plain, (_, kl, kept, _) = loss(0.0, None)
+    guided, _ = loss(0.5, None)
+    assert float(kl) > 0 and float(kept) == 1.0
+    assert float(guided) == pytest.approx(float(plain) + 0.5 * float(kl), rel=1e-5)
+    higher, lower = jnp.ones(batch_size), jnp.zeros(batch_size)
+    # The critic prefers the actor's action everywhere: no KL at all, nothing pulls.
+    filtered, (_, _, kept, _) = loss(0.5, (lower, higher))
+    assert float(kept) == 0.0 and float(filtered) == pytest.approx(float(plain), rel=1e-6)
+    grad_plain = jax.grad(
+        lambda p: learning.actor_loss(parts, p, state, inputs, condition, 0.0, key, None)[0]
+    )(state.actor_params)
+    grad_filtered = jax.grad(
+        lambda p: learning.actor_loss(
+            parts, p, state, inputs, condition, 0.5, key, (lower, higher)
+        )[0]
+    )(state.actor_params)
+    for a, b in zip(jax.tree.leaves(grad_plain), jax.tree.leaves(grad_filtered)):
+        np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
+    # The prior is preferred everywhere: the whole KL counts.
+    kept_all, (_, _, kept, _) = loss(0.5, (higher, lower))
+    assert float(kept) == 1.0 and float(kept_all) == pytest.approx(float(guided), rel=1e-5)
+    # Jitted and not agree.
+    jitted = jax.jit(loss)(0.5, (higher, lower))[0]
+    assert float(jitted) == pytest.approx(float(kept_all), rel=1e-5)
+
+
+def test_the_learner_parts_run_alone_jitted_and_not():
+    learning, parts, state, batch, inputs, condition = _guided_parts_and_state(
+        q_filter=True, kl_target=1.0
+    )
+    next_inputs = learning.preprocess(
+        parts, learning.policy_params(state), batch.next_observation, batch.goal
+    )
+    target = learning.critic_target(parts, state, next_inputs, batch.reward)
+    clip = -1.0 / (1.0 - parts.discount)
+    assert target.shape == (32,) and float(target.min()) >= clip and float(target.max()) <= 0
+    np.testing.assert_allclose(
+        jax.jit(learning.critic_target, static_argnums=0)(parts, state, next_inputs, batch.reward),
+        target,
+        rtol=1e-6,
+    )
+    q_prior, q_actor = learning.q_filter_values(
+        parts, state, inputs, condition, jax.random.PRNGKey(0)
+    )
+    assert q_prior.shape == q_actor.shape == (32,)
+    # alpha's tuning: up while the KL exceeds its target, down below, inside its range.
+    up = learning.tuned_log_alpha(jnp.zeros(()), 3.0, 1.0, 0.1)
+    down = learning.tuned_log_alpha(jnp.zeros(()), 0.0, 1.0, 0.1)
+    assert float(up) == pytest.approx(0.2) and float(down) == pytest.approx(-0.1)
+    assert float(learning.tuned_log_alpha(jnp.zeros(()), 1e9, 0.0, 1.0)) == pytest.approx(
+        learning.KL_LOG_ALPHA_RANGE[1]
+    )
+    stepped, metrics = learning.sgd_step(parts, state, batch)
+    jitted, jit_metrics = jax.jit(learning.sgd_step, static_argnums=0)(parts, state, batch)
+    for a, b in zip(jax.tree.leaves(stepped), jax.tree.leaves(jitted)):
+        np.testing.assert_allclose(a, b, rtol=2e-4, atol=2e-5)
+    assert 0.0 <= float(metrics["cvae/q_filter_fraction"]) <= 1.0
+    assert float(stepped.kl_log_alpha) != float(state.kl_log_alpha)

@@ -39,9 +39,13 @@ Condition = Literal["scratch", "best_earlier", "cvae", "both", "no_her"]
 CONDITIONS: tuple[str, ...] = ("scratch", "best_earlier", "cvae", "both", "no_her")
 # Shared schedule of every run, by task: fetch_reach the published one (2 episodes, batch 256,
 # 10 cycles per epoch); the object tasks the 19-worker one the cvae study used.
+# fetch_reach learns a quadrant in 1-3k steps, so its epochs are 2 cycles (200 steps) long:
+# an evaluation every 200 steps tells the conditions apart (10-cycle epochs did not).
 SCHEDULES = {
-    "fetch_reach": dict(epochs=5, num_envs=2, batch_size=256, eval_episodes=20),
-    "default": dict(epochs=12, num_envs=38, batch_size=1024, eval_episodes=50),
+    "fetch_reach": dict(
+        epochs=15, cycles_per_epoch=2, num_envs=2, batch_size=256, eval_episodes=20
+    ),
+    "default": dict(epochs=12, cycles_per_epoch=50, num_envs=38, batch_size=1024, eval_episodes=50),
 }
 THRESHOLDS = {"fetch_reach": (0.9, 1.0), "default": (0.5, 0.9)}
 STANDARD_EVAL = "standard_eval.json"
@@ -60,7 +64,9 @@ class GoalTransferConfig:
     conditions: tuple[Condition, ...] = tuple(CONDITIONS)  # type: ignore[assignment]
     """Which of (a)-(e) to run."""
     epochs: int | None = None
-    """Epochs per setting (fetch_reach 5 x 1,000 steps; object tasks 12 x 95,000)."""
+    """Epochs per setting (fetch_reach 15 x 200 steps; object tasks 12 x 95,000)."""
+    cycles_per_epoch: int | None = None
+    """Training cycles between evaluations (fetch_reach 2; object tasks the published 50)."""
     num_envs: int | None = None
     """Episodes per cycle."""
     batch_size: int | None = None
@@ -152,6 +158,7 @@ def run_config(
         experiment=run_experiment(condition, index, setting),
         run_root=study.run_root,
         epochs=schedule["epochs"],
+        cycles_per_epoch=schedule["cycles_per_epoch"],
         num_envs=schedule["num_envs"],
         eval_episodes=schedule["eval_episodes"],
         stop_at_success=study.stop_at_success,
@@ -288,11 +295,16 @@ def report(study: GoalTransferConfig) -> str:
     out = study.study_dir
     thresholds = study.thresholds
     rows, csv_rows = [], []
-    steps_to = {}  # (condition, index) -> steps to the higher threshold per seed
+    steps_to = {}  # (condition, index) -> steps to the lower threshold per seed
+    evaluated = set()
     for condition, index, setting, folder in _cells(study):
         if not any(folder.glob("seed_*/metrics.jsonl")):
             continue
-        row = summarize.summarize(folder, thresholds)
+        try:  # seeds still before their first evaluation are left out
+            row = summarize.summarize(folder, thresholds, skip_unevaluated=True)
+        except ValueError:
+            continue
+        evaluated.add(folder)
         row["path"] = f"{condition} / {index}_{setting}"
         rows.append(row)
         steps_to[condition, index] = (
@@ -343,7 +355,7 @@ def report(study: GoalTransferConfig) -> str:
         folders = [
             (setting, folder)
             for c, _, setting, folder in _cells(study)
-            if c == condition and any(folder.glob("seed_*/metrics.jsonl"))
+            if c == condition and folder in evaluated
         ]
         if folders:
             plot.plot_runs(

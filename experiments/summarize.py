@@ -39,9 +39,29 @@ def _spread(values, fmt):
     return text
 
 
-def summarize(path: pathlib.Path, thresholds=(0.5, 0.9), max_steps: int | None = None) -> dict:
+def summarize(
+    path: pathlib.Path,
+    thresholds=(0.5, 0.9),
+    max_steps: int | None = None,
+    skip_unevaluated: bool = False,
+) -> dict:
+    """One table row of a run or a folder of seed_* runs.
+
+    Args:
+        skip_unevaluated: leave out seeds with no evaluation yet (a study in progress)
+            instead of raising.
+
+    Raises:
+        ValueError: a seed without evaluations (unless skipped), or none left.
+    """
     runs = _runs(path)
     per_seed = [read_metrics(run) for run in runs]
+    evaluated = [any("eval/success_rate" in record for record in r) for r in per_seed]
+    if skip_unevaluated:
+        runs = [run for run, ok in zip(runs, evaluated) if ok]
+        per_seed = [records for records, ok in zip(per_seed, evaluated) if ok]
+        if not runs:
+            raise ValueError(f"no run under {path} holds an evaluation yet")
     for run, records in zip(runs, per_seed):
         if not any("eval/success_rate" in record for record in records):
             raise ValueError(f"{run / 'metrics.jsonl'} holds no evaluation yet")

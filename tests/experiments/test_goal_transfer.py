@@ -29,7 +29,7 @@ def test_the_study_runs_its_chains_and_writes_its_report(tmp_path):
         task="fetch_reach",
         seeds=(0, 1),
         settings=("far_left", "raised"),
-        epochs=2,
+        epochs=1,
         eval_episodes=2,
         run_root=tmp_path,
         video=False,

@@ -26,7 +26,9 @@ def first_reach(records, threshold: float, key: str = "eval/success_rate"):
 
 
 def _steps(value: float) -> str:
-    return f"{value / 1e6:.2f}M" if value >= 1e6 else f"{value / 1e3:.0f}k"
+    if value >= 1e6:
+        return f"{value / 1e6:.2f}M"
+    return f"{value / 1e3:.0f}k" if value >= 1e4 else f"{value / 1e3:.1f}k"
 
 
 def _spread(values, fmt):

@@ -383,9 +383,11 @@ def _plot_steps_to(study: GoalTransferConfig, steps_to: dict, path: pathlib.Path
     for offset, condition in enumerate(study.conditions):
         for index in range(len(names)):
             values, missed = steps_to.get((condition, index), ([], 0))
-            if not values:
-                continue
             x = index + (offset - (len(study.conditions) - 1) / 2) * width
+            if not values:
+                if missed:  # no seed got there: a cross on the axis
+                    axis.plot(x, 0, "x", color=f"C{offset}", ms=8, label=f"{condition} (never)")
+                continue
             median = float(np.median(values))
             axis.bar(
                 x,

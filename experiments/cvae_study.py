@@ -18,7 +18,6 @@ from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
 from experiments import cli, io, plot, summarize
 from experiments.config import TrainConfig
-from experiments.io import read_metrics
 from experiments.loop import train
 
 Variant = Literal["vanilla", "variance", "kl", "both"]
@@ -119,14 +118,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
 
 
 def _finished(config: TrainConfig) -> bool:
-    try:
-        records = read_metrics(config.run_dir)
-    except FileNotFoundError:
-        return False
-    if not records:
-        return False
-    last = records[-1]
-    return io.reached_stop(last, config.stop_at_success) or last["epoch"] + 1 >= config.epochs
+    return io.run_finished(config)
 
 
 def main(study: CVAEStudyConfig) -> str:

@@ -186,14 +186,7 @@ def best_run(run_dirs: list[pathlib.Path]) -> pathlib.Path:
 
 
 def _finished(config: TrainConfig) -> bool:
-    try:
-        records = io.read_metrics(config.run_dir)
-    except FileNotFoundError:
-        return False
-    if not records:
-        return False
-    last = records[-1]
-    return io.reached_stop(last, config.stop_at_success) or last["epoch"] + 1 >= config.epochs
+    return io.run_finished(config)
 
 
 def _train(config: TrainConfig, train_fn) -> None:

@@ -216,3 +216,15 @@ def read_metrics(path: pathlib.Path) -> list[dict]:
 def reached_stop(record: dict, stop_at_success: float | None) -> bool:
     """Whether an epoch's record meets the run's `stop_at_success` (the run stops there)."""
     return stop_at_success is not None and record.get("eval/success_rate", -1.0) >= stop_at_success
+
+
+def run_finished(config) -> bool:
+    """Whether a run (a TrainConfig) has logged its last epoch or reached its stop_at_success."""
+    try:
+        records = read_metrics(config.run_dir)
+    except FileNotFoundError:
+        return False
+    if not records:
+        return False
+    last = records[-1]
+    return reached_stop(last, config.stop_at_success) or last["epoch"] + 1 >= config.epochs

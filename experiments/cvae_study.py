@@ -117,16 +117,12 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
     )
 
 
-def _finished(config: TrainConfig) -> bool:
-    return io.run_finished(config)
-
-
 def main(study: CVAEStudyConfig) -> str:
     experiments, unfinished = [], []
     for variant in study.variants:
         for seed in study.seeds:
             config = variant_config(study, variant, seed)
-            if _finished(config):
+            if io.run_finished(config):
                 continue
             if study.report_only:
                 if config.run_dir.exists():

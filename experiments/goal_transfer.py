@@ -185,12 +185,8 @@ def best_run(run_dirs: list[pathlib.Path]) -> pathlib.Path:
     return best
 
 
-def _finished(config: TrainConfig) -> bool:
-    return io.run_finished(config)
-
-
 def _train(config: TrainConfig, train_fn) -> None:
-    if _finished(config):
+    if io.run_finished(config):
         return
     resume = (config.run_dir / "checkpoints" / io.LATEST).exists()
     train_fn(dataclasses.replace(config, resume=resume))

@@ -169,34 +169,23 @@ def test_data_filter_selects_exactly_the_reached_transitions():
     # The default keeps only goals not yet met at t: episode 1, already at 9, is dropped.
     config = dataclasses.replace(TOY, time_decay=0.5)
     assert config.data == "unmet_then_reached"
-    weights = cvae_data.transition_weights(
-        config, episodes, episode, step, goal, success_fn, reward_fn, 0.98
-    )
-    np.testing.assert_allclose(weights, [np.exp(-1.0), 1, 0, 0, 0, 0], rtol=1e-6)
-    weights = cvae_data.transition_weights(
-        dataclasses.replace(config, data="reached"),
-        episodes,
-        episode,
-        step,
-        goal,
-        success_fn,
-        reward_fn,
-        0.98,
-    )
+
+    def weights_of(data):
+        return cvae_data.transition_weights(
+            dataclasses.replace(config, data=data),
+            episodes, episode, step, goal, success_fn, reward_fn, 0.98,
+        )  # fmt: skip
+
+    np.testing.assert_allclose(weights_of(config.data), [np.exp(-1.0), 1, 0, 0, 0, 0], rtol=1e-6)
+    weights = weights_of("reached")
     np.testing.assert_allclose(weights, [np.exp(-1.0), 1, 0, 0, 1, 0], rtol=1e-6)
     relabelled = jnp.array([False, False, True, True, True, True])
     fractions = jax.jit(cvae_data.kept_fractions)(weights, relabelled)
     assert float(fractions["cvae/kept_fraction_original"]) == 1.0  # both original goals kept
     assert float(fractions["cvae/kept_fraction_hindsight"]) == 0.25  # 1 of 4
+    dense = dataclasses.replace(TOY, data="all_weighted")
     dense = cvae_data.transition_weights(
-        dataclasses.replace(TOY, data="all_weighted"),
-        episodes,
-        episode,
-        step,
-        goal,
-        success_fn,
-        reward_fn,
-        0.98,
+        dense, episodes, episode, step, goal, success_fn, reward_fn, 0.98
     )
     assert float(jnp.mean(dense)) == pytest.approx(1.0, rel=1e-5)
     assert float(dense[4]) > float(dense[5])  # at the goal all the way beats never

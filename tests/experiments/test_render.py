@@ -1,7 +1,6 @@
 """Off-screen rendering: an MP4 and a PNG come out, and the goal marker is in the frame."""
 
 import imageio.v2 as imageio
-import numpy as np
 
 from experiments import render
 
@@ -36,4 +35,5 @@ def test_bad_render_settings():
         render.render_episodes(render.RenderConfig(task="fetch_reach", episodes=0))
     with pytest.raises(ValueError, match="fetch_reach"):
         render.render_episodes(render.RenderConfig(task="fetch_rech", episodes=1))
-    assert np.isfinite(1.0)
+    with pytest.raises(ValueError, match="too small"):
+        render.render_episodes(render.RenderConfig(task="fetch_reach", width=8, height=8))

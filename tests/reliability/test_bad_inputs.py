@@ -136,7 +136,6 @@ def test_a_cvae_checkpoint_is_not_a_run_checkpoint(tmp_path):
 @resumed_exactly
 def test_a_trusted_pickle_converts_and_resumes(tmp_path):
     from agents.ddpg_her.learning import make_learner
-    from experiments.loop import Agent  # noqa: F401  (the classes the pickle names)
 
     full = _config(tmp_path / "full", epochs=2)
     train(full, progress=False)

@@ -7,6 +7,7 @@ from collections.abc import Mapping
 from typing import Literal
 
 from agents.ddpg_her.config import DDPGConfig
+from agents.learner import LEARNERS
 
 # Published schedule: epochs of 50 cycles, 10 for FetchReach (baselines DEFAULT_ENV_PARAMS).
 DEFAULT_CYCLES = {"fetch_reach": 10}
@@ -31,10 +32,12 @@ RESUME_MAY_CHANGE = (
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class TrainConfig:
-    """A DDPG + HER training run: `python -m experiments.train --task fetch_push --seed 0`."""
+    """A training run: `python -m experiments.train --task fetch_push --seed 0`."""
 
     task: str = "fetch_reach"
     """Registered task name (see tasks.ALL)."""
+    learner: Literal["ddpg", "sac"] = "ddpg"
+    """The learner: DDPG + HER (as published) or SAC + HER (agents/sac_her/README.md)."""
     seed: int = 0
     """Seed of the networks, exploration, and the training and evaluation environments."""
     experiment: str = "default"
@@ -84,7 +87,7 @@ class TrainConfig:
     video_episodes: int = 2
     """Episodes in the final video."""
     agent: DDPGConfig = dataclasses.field(default_factory=DDPGConfig)
-    """DDPG + HER hyper-parameters."""
+    """The learner's hyper-parameters (DDPG + HER's published ones; SAC's under agent.sac)."""
 
     @property
     def cycles(self) -> int:
@@ -137,7 +140,9 @@ class TrainConfig:
         for name, value in _floats(to_dict(self)):
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value}")
-        self.agent.validate()
+        if self.learner not in LEARNERS:
+            raise ValueError(f"unknown learner {self.learner!r}; known: {', '.join(LEARNERS)}")
+        self.agent.validate_for(self.learner)
         return self
 
 

@@ -24,7 +24,7 @@ import tyro
 
 import tasks
 from agents.cvae import losses as cvae_losses
-from agents.ddpg_her import her
+from agents.ddpg_her import her, learning
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import SATURATED, kl_weight, policy_params
@@ -33,7 +33,7 @@ from experiments import (
     io,
 )
 from experiments.config import env_kwargs
-from experiments.loop import Agent, _agent_kwargs, _restore_replay
+from experiments.loop import Agent, _agent_kwargs, _restore_replay, saved_learner
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -71,6 +71,8 @@ def main(config: DiagnoseConfig) -> dict:
     saved_config = latest["config"]
     agent_config = DDPGConfig(**_agent_kwargs(saved_config["agent"]))
     goal_spec = tasks.load(saved_config["task"], **env_kwargs(saved_config)).task.goal_spec
+    if saved_learner(saved_config) != "ddpg":
+        raise ValueError(f"{config.path}: diagnose looks inside DDPG + HER runs only")
     agent = Agent(agent_config, goal_spec)
     checkpoint = io.resolve_checkpoint(config.path, config.checkpoint)
     payload = latest if checkpoint.name == "latest.npz" else io.load_checkpoint(checkpoint)
@@ -95,11 +97,12 @@ def main(config: DiagnoseConfig) -> dict:
     )
     params = policy_params(state)
     action = np.asarray(agent.learner.policy(params, batch.observation, batch.goal))
-    critic = agent.learner.parts.networks.critic_apply  # the learner's own critic
     inputs = agent.learner.preprocess(params, batch.observation, batch.goal)
-    critic_pull = np.asarray(  # dQ/da at the actor's action, per transition
-        jax.grad(lambda a: jnp.sum(critic(state.critic_params, inputs, a)))(jnp.asarray(action))
+    # dQ/da at the actor's action, per transition: the learner's own critic pull.
+    _, critic_pull = learning.critic_pull(
+        agent.learner.parts, state.critic_params, inputs, jnp.asarray(action)
     )
+    critic_pull = np.asarray(critic_pull)
     report = {
         "checkpoint": str(checkpoint),
         "env_steps": int(payload.get("env_steps", -1)),

@@ -58,7 +58,7 @@ def main(config: EvaluateConfig) -> dict:
         "success_rate": success,
     }
     if config.video is not None:
-        from agents.ddpg_her.learning import policy_params
+        from agents.learner import policy_params
         from experiments import render
 
         render_config = render.RenderConfig(

@@ -1,7 +1,9 @@
-"""The DDPG + HER training loop: collection on BatchedGoalEnv, the jitted learner, evaluation.
+"""The training loop of every learner: collection on BatchedGoalEnv, the jitted learner,
+evaluation, checkpoints.
 
-The jit boundary is here: `Agent` jits the learner's pure functions once, and every training
-cycle is one call of the jitted `train_cycle` (40 x (HER sample + SGD step) + target update).
+The jit boundary is here: `Agent` jits the learner's pure functions (`agents.learner.Learner`,
+DDPG + HER or SAC + HER) once, and every training cycle is one call of the jitted
+`train_cycle` (40 x (HER sample + SGD step) + target update).
 """
 
 import json
@@ -13,10 +15,9 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from agents.ddpg_her import acting
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
-from agents.ddpg_her.learning import PolicyParams, TrainingState, make_learner, policy_params
+from agents.learner import PolicyParams, make_learner, policy_params
 from agents.types import Episodes
 from experiments import io
 from experiments.config import (
@@ -33,9 +34,9 @@ from tasks.common.goals import GoalSpec
 class Agent:
     """The learner's functions behind jit, and a count of how often each was traced."""
 
-    def __init__(self, config: DDPGConfig, goal_spec: GoalSpec):
+    def __init__(self, config: DDPGConfig, goal_spec: GoalSpec, learner: str = "ddpg"):
         self.config = config
-        self.learner = make_learner(config, goal_spec)
+        self.learner = make_learner(learner, config, goal_spec)
         self.trace_counts = {"train_cycle": 0, "act": 0}
 
         def train_cycle(state, replay):
@@ -47,12 +48,12 @@ class Agent:
         def act(params: PolicyParams, observation, goal, key, explore: bool):
             self.trace_counts["act"] += 1
             if explore:
-                return acting.behaviour_action(learner, params, observation, goal, key)
-            return acting.evaluation_action(learner, params, observation, goal, key)
+                return learner.behaviour_action(params, observation, goal, key)
+            return learner.evaluation_action(params, observation, goal, key)
 
         def cvae_act(params: PolicyParams, observation, goal, key, explore: bool = False):
             del explore
-            return acting.cvae_action(learner, params, observation, goal, key)
+            return learner.cvae_action(params, observation, goal, key)
 
         self.train_cycle = jax.jit(train_cycle)
         self.act = jax.jit(act, static_argnames="explore")
@@ -152,21 +153,20 @@ def _restore_replay(empty: replay_lib.ReplayState, saved: dict) -> replay_lib.Re
     )
 
 
-def load_policy_into(state: TrainingState, path: pathlib.Path) -> TrainingState:
-    """Copies the networks, targets and normaliser of a saved run into `state`."""
+def load_policy_into(state, path: pathlib.Path, learner) -> object:
+    """Copies the networks, targets and normaliser of a saved run (`learner.policy_fields`)
+    into `state`; the saved run must have been trained by the same learner."""
     payload = io.load_checkpoint(io.resolve_checkpoint(path))
     saved = payload["state"]
     if not isinstance(saved, io.SavedTree):
         raise io.CheckpointError(f"checkpoint {path} holds no training state")
+    source = saved_learner(payload.get("config"))
+    if source != learner.name:
+        raise ValueError(
+            f"--init-from {path}: trained by --learner {source}, this run is {learner.name}"
+        )
     # Only the policy's parts: the source may have had a CVAE, or none, whatever this run has.
-    fields = (
-        "actor_params",
-        "critic_params",
-        "target_actor_params",
-        "target_critic_params",
-        "observation_stats",
-        "goal_stats",
-    )
+    fields = learner.policy_fields
     restored = {
         field: io.restore_like(
             getattr(state, field), saved.subtree(f".{field}"), f"{field} of {path}"
@@ -227,7 +227,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             f"agent.batch_size {config.agent.batch_size} is larger than the replay "
             f"(agent.buffer_size {config.agent.buffer_size})"
         )
-    agent = Agent(config.agent, spec)
+    agent = Agent(config.agent, spec, config.learner)
     init_key, act_key = jax.random.split(jax.random.PRNGKey(config.seed))
     state = agent.learner.init(init_key)
     replay = replay_lib.init_replay(
@@ -260,7 +260,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             kept_records += [r for r in before if r.get("epoch", -1) == payload["epoch"]]
     else:
         if config.init_from is not None:
-            state = load_policy_into(state, config.init_from)
+            state = load_policy_into(state, config.init_from, agent.learner)
         if config.agent.cvae.init_from:
             state = load_cvae_into(state, agent, config.agent.cvae.init_from)
 
@@ -407,7 +407,7 @@ def _time_line(epoch: int, record: dict) -> str:
     return f"epoch {epoch}: " + ", ".join(parts)
 
 
-def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
+def load_cvae_into(state, agent: Agent, path):
     """Replaces the run's CVAE with one saved by another run (`cvae.npz` or its run dir).
 
     The CVAE keeps the normaliser statistics of the run that trained it: its conditions are
@@ -427,7 +427,7 @@ def load_cvae_into(state: TrainingState, agent: Agent, path) -> TrainingState:
     return state._replace(cvae_state=cvae_state, cvae_stats=stats)
 
 
-def finish_run(config: TrainConfig, agent: Agent, state: TrainingState) -> dict:
+def finish_run(config: TrainConfig, agent: Agent, state) -> dict:
     """Writes the success plot, the CVAE alone and (optionally) a video of the final policy."""
     from experiments import plot
 
@@ -473,7 +473,7 @@ def evaluate_policy(
     num_threads: int = 0,
     policy: str = "actor",
     task_kwargs: dict | None = None,
-) -> tuple[float, tuple[Agent, TrainingState]]:
+) -> tuple[float, tuple[Agent, object]]:
     """Final-step success rate of a saved policy over `episodes` episodes, and the policy.
 
     `policy="cvae"` acts with the run's CVAE alone (`Agent.cvae_act`) instead of its actor.
@@ -489,7 +489,7 @@ def evaluate_policy(
         raise ValueError(f"--policy cvae: the run of {checkpoint} has no CVAE")
     options = env_kwargs(saved_config) if task_kwargs is None else task_kwargs
     env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
-    agent = Agent(agent_config, env.goal_spec)
+    agent = Agent(agent_config, env.goal_spec, saved_learner(saved_config))
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
     act = agent.cvae_act if policy == "cvae" else agent.act
@@ -540,9 +540,20 @@ def _differences(saved, current, name: str) -> list[str]:
     return [f"{name} is {saved!r} in the checkpoint, {current!r} now"]
 
 
+def saved_learner(saved_config) -> str:
+    """The learner of a saved run's config (runs saved before SAC existed: DDPG)."""
+    from agents.learner import LEARNERS
+
+    name = saved_config.get("learner", "ddpg") if isinstance(saved_config, dict) else "ddpg"
+    if name not in LEARNERS:
+        raise io.CheckpointError(f"the checkpoint's learner {name!r} is not one of {LEARNERS}")
+    return name
+
+
 def _agent_kwargs(saved: dict) -> dict:
     """DDPGConfig keyword arguments from a saved config.json's "agent" entry."""
     from agents.cvae.config import CVAEConfig
+    from agents.sac_her.config import SACConfig
 
     def tuples(entry: dict) -> dict:
         return {k: tuple(v) if isinstance(v, list) else v for k, v in entry.items()}
@@ -550,4 +561,6 @@ def _agent_kwargs(saved: dict) -> dict:
     kwargs = tuples(saved)
     if isinstance(kwargs.get("cvae"), dict):
         kwargs["cvae"] = CVAEConfig(**tuples(kwargs["cvae"]))
+    if isinstance(kwargs.get("sac"), dict):
+        kwargs["sac"] = SACConfig(**tuples(kwargs["sac"]))
     return kwargs

@@ -16,7 +16,7 @@ from dm_control import composer
 from tasks.base import GoalTask
 from tasks.common import kernels, registry
 from tasks.common.assets import asset_path
-from tasks.common.goals import GoalSpec, pose_goal_fns, position_goal_fns
+from tasks.common.goals import GoalSpec, pose_goal_fns, position_goal_fns, quaternion_multiply
 from tasks.entities.props import TargetMarker, check_prop, hand_object
 from tasks.entities.robots import FINGERTIPS, ShadowHand
 
@@ -53,12 +53,6 @@ def _axis_angle_quat(axis, angle):
     return np.concatenate([[np.cos(angle / 2)], np.sin(angle / 2) * axis])
 
 
-def _quat_multiply(q1, q2):
-    result = np.empty(4)
-    mujoco.mju_mulQuat(result, np.asarray(q1, float), np.asarray(q2, float))
-    return result
-
-
 def _parallel_quats() -> np.ndarray:
     """The 24 rotations that map the cube onto itself (axis-aligned orientations)."""
     quats = []
@@ -83,7 +77,9 @@ def sample_rotation(mode: str, random_state) -> np.ndarray:
     if mode == "z":
         return z_turn
     if mode == "parallel":
-        return _quat_multiply(z_turn, PARALLEL_QUATS[random_state.randint(len(PARALLEL_QUATS))])
+        return quaternion_multiply(
+            z_turn, PARALLEL_QUATS[random_state.randint(len(PARALLEL_QUATS))]
+        )
     if mode == "xyz":
         axis = random_state.uniform(-1.0, 1.0, size=3)
         return _axis_angle_quat(axis, random_state.uniform(-np.pi, np.pi))

@@ -6,6 +6,7 @@ IWAE (Burda, Grosse & Salakhutdinov 2016): log (1/K) sum_k p(a | z_k) p(z_k) / q
 z_k ~ q, a tighter bound that rises with K; it also estimates log p(a | s, g).
 """
 
+import distrax
 import jax
 import jax.numpy as jnp
 
@@ -75,9 +76,9 @@ def sample_actions(params, networks: CVAENetworks, condition, key, num_samples: 
 
 def gaussian_kl(mean_p, std_p, mean_q, std_q):
     """KL(N(mean_p, std_p^2) || N(mean_q, std_q^2)) for diagonal Gaussians, summed: [B]."""
-    variance_ratio = jnp.square(std_p / std_q)
-    difference = jnp.square((mean_p - mean_q) / std_q)
-    return 0.5 * jnp.sum(variance_ratio + difference - 1.0 - jnp.log(variance_ratio), axis=-1)
+    return distrax.MultivariateNormalDiag(mean_p, std_p).kl_divergence(
+        distrax.MultivariateNormalDiag(mean_q, std_q)
+    )
 
 
 def moment_matched_kl(policy_mean, policy_std, cvae_samples, min_std: float = 1e-3):

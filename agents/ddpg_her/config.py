@@ -4,13 +4,16 @@ import dataclasses
 from typing import Literal
 
 from agents.cvae.config import CVAEConfig
+from agents.sac_her.config import SACConfig
 
 STRATEGIES = ("future", "final", "episode", "none")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class DDPGConfig:
-    """DDPG + HER hyper-parameters (OpenAI baselines `her/experiment/config.py`)."""
+    """The learner's hyper-parameters: DDPG + HER's (OpenAI baselines `her/experiment/
+    config.py`), shared by SAC + HER except where a setting says "DDPG", with SAC's own in
+    `sac`."""
 
     hidden_sizes: tuple[int, ...] = (256, 256, 256)
     """Hidden layer widths of the actor and the critic (ReLU)."""
@@ -21,7 +24,7 @@ class DDPGConfig:
     polyak: float = 0.95
     """Target <- polyak * target + (1 - polyak) * main, once per training cycle."""
     action_l2: float = 1.0
-    """Weight of mean((pi / max_u)^2) in the actor loss."""
+    """DDPG: weight of mean((pi / max_u)^2) in the actor loss."""
     gamma: float | None = None
     """Discount; None means 1 - 1/T (0.98 for 50-step episodes)."""
     clip_return: bool = True
@@ -33,9 +36,9 @@ class DDPGConfig:
     buffer_size: int = 1_000_000
     """Replay capacity in transitions (stored as whole episodes)."""
     noise_eps: float = 0.2
-    """Std of the Gaussian exploration noise, times max_u."""
+    """DDPG: std of the Gaussian exploration noise, times max_u."""
     random_eps: float = 0.3
-    """Probability of a uniform random action during training rollouts."""
+    """DDPG: probability of a uniform random action during training rollouts."""
     replay_strategy: Literal["future", "final", "episode", "none"] = "future"
     """HER relabelling strategy."""
     replay_k: int = 4
@@ -50,6 +53,11 @@ class DDPGConfig:
     """Largest absolute action."""
     cvae: CVAEConfig = dataclasses.field(default_factory=CVAEConfig)
     """The CVAE over actions and its guidance (off by default: vanilla DDPG + HER)."""
+    sac: SACConfig = dataclasses.field(default_factory=SACConfig)
+    """SAC + HER's own settings (with --learner sac)."""
+
+    # Settings only DDPG + HER reads: SAC + HER refuses other values than these defaults.
+    DDPG_ONLY = ("action_l2", "noise_eps", "random_eps")
 
     @property
     def future_p(self) -> float:
@@ -100,4 +108,25 @@ class DDPGConfig:
         if not self.hidden_sizes or any(h < 1 for h in self.hidden_sizes):
             raise ValueError(f"agent.hidden_sizes must be positive widths, got {self.hidden_sizes}")
         self.cvae.validate()
+        self.sac.validate()
+        return self
+
+    def validate_for(self, learner: str) -> "DDPGConfig":
+        """`validate`, and for SAC + HER a ValueError for a DDPG-only setting that was changed
+        (it would be ignored) or a DDPG-only CVAE estimator."""
+        self.validate()
+        if learner == "sac":
+            for name in self.DDPG_ONLY:
+                default = getattr(DDPGConfig, name)
+                if getattr(self, name) != default:
+                    raise ValueError(f"agent.{name} is a DDPG setting; --learner sac has none")
+            cvae = self.cvae
+            if (cvae.kl_estimator, cvae.policy_std) != (
+                CVAEConfig.kl_estimator,
+                CVAEConfig.policy_std,
+            ):
+                raise ValueError(
+                    "agent.cvae.kl_estimator and policy_std shape DDPG's KL; --learner sac "
+                    "always takes the exact KL of its own policy (Monte Carlo, IWAE log p)"
+                )
         return self

@@ -1,31 +1,52 @@
 """The DDPG + HER learner: a TrainingState and pure functions over it.
 
-`make_learner(config, goal_spec)` returns the functions; nothing is jitted here (jit at the
-boundary, `experiments.loop`), so tests run them jitted and not. One training cycle is
-`n_batches` x (HER sample from the device-resident replay + SGD step) in a `lax.scan`, then one
-Polyak update of the targets, as in baselines.
+`make_learner(config, goal_spec)` returns the `agents.learner.Learner` of DDPG + HER; nothing
+is jitted here (jit at the boundary, `experiments.loop`), so tests run the parts jitted and not.
+One training cycle is `n_batches` x (HER sample from the device-resident replay + SGD step) in
+a `lax.scan`, then one Polyak update of the targets, as in baselines (`agents.learner
+.train_cycle`, shared with SAC + HER).
 """
 
 import dataclasses
-import functools
-import math
-from collections.abc import Callable
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
 import optax
 
+from agents import learner as common
 from agents import normalization
-from agents.cvae import data as cvae_data
+from agents.cvae import guidance
 from agents.cvae import losses as cvae_losses
 from agents.cvae.learning import CVAE, CVAEState, make_cvae
-from agents.ddpg_her import her, losses
+from agents.ddpg_her import acting, losses
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.networks import Networks, make_networks
 from agents.ddpg_her.replay import ReplayState
-from agents.types import Episodes, Transitions
+from agents.learner import (
+    Learner,
+    PolicyParams,
+    cvae_condition,
+    normalise,
+    policy_params,
+    preprocess,
+    update_normalizer,
+)
+from agents.types import Transitions
 from tasks.common.goals import GoalSpec
+
+__all__ = [
+    "Learner",
+    "Parts",
+    "PolicyParams",
+    "TrainingState",
+    "make_learner",
+    "normalise",
+    "policy_params",
+    "preprocess",
+    "cvae_condition",
+    "update_normalizer",
+]
 
 
 class TrainingState(NamedTuple):
@@ -48,75 +69,13 @@ class TrainingState(NamedTuple):
     cvae_stats: tuple | None = None
 
 
-class PolicyParams(NamedTuple):
-    """What acting needs: the actor, the normaliser statistics and (if it guides) the CVAE."""
-
-    actor_params: dict
-    observation_stats: normalization.RunningStatistics
-    goal_stats: normalization.RunningStatistics
-    cvae_params: dict | None = None
-    cvae_variance_mean: jax.Array | None = None
-    cvae_stats: tuple | None = None
-
-
-@dataclasses.dataclass(frozen=True)
-class Learner:
-    """Pure functions of the DDPG + HER learner.
-
-    Attributes:
-        init: `key -> TrainingState`.
-        preprocess: `(params, observation [B, O], goal [B, G]) -> inputs [B, O + G]`.
-        cvae_condition: as `preprocess`, with the CVAE's own statistics where it has them.
-        policy: `(PolicyParams, observation [B, O], goal [B, G]) -> action [B, A]`.
-        sgd_step: `(state, Transitions) -> (state, metrics)`.
-        train_cycle: `(state, ReplayState) -> (state, metrics)`.
-        update_normalizer: `(state, Episodes) -> state`, from relabelled samples.
-        target_update: `state -> state`, one Polyak step.
-    """
-
-    init: Callable
-    preprocess: Callable
-    cvae_condition: Callable
-    policy: Callable
-    sgd_step: Callable
-    train_cycle: Callable
-    update_normalizer: Callable
-    target_update: Callable
-    config: DDPGConfig
-    goal_spec: GoalSpec
-    cvae: CVAE | None = None
-    parts: "Parts | None" = None
-
-
-def policy_params(state: TrainingState) -> PolicyParams:
-    cvae = state.cvae_state
-    return PolicyParams(
-        state.actor_params,
-        state.observation_stats,
-        state.goal_stats,
-        None if cvae is None else cvae.params,
-        None if cvae is None else cvae.variance_mean,
-        state.cvae_stats,
-    )
-
-
 # |action| above this fraction of max_u counts as saturated (`actor/saturated_fraction`).
 SATURATED = 0.99
 
-# Range of a tuned alpha (`cvae.kl_target`): 1e-4 to 100.
-KL_LOG_ALPHA_RANGE = (math.log(1e-4), math.log(100.0))
-
-
-def kl_weight(config: DDPGConfig, state: TrainingState):
-    """alpha of the KL term: fixed, linearly decayed over cycles, or tuned (log_alpha)."""
-    cvae_config = config.cvae
-    if cvae_config.kl_target is not None:
-        return jnp.exp(state.kl_log_alpha)
-    alpha = jnp.asarray(cvae_config.kl_weight, jnp.float32)
-    if cvae_config.kl_weight_decay_cycles:
-        cycles = state.steps // config.n_batches
-        alpha = alpha * jnp.maximum(0.0, 1.0 - cycles / cvae_config.kl_weight_decay_cycles)
-    return alpha
+# alpha of the KL term (fixed, decayed or tuned): shared with SAC + HER.
+kl_weight = guidance.kl_weight
+tuned_log_alpha = guidance.tuned_log_alpha
+KL_LOG_ALPHA_RANGE = guidance.KL_LOG_ALPHA_RANGE
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,39 +115,13 @@ def make_parts(config: DDPGConfig, goal_spec: GoalSpec) -> Parts:
     )
 
 
-def normalise(config: DDPGConfig, observation_stats, goal_stats, observation, goal):
-    """Clipped, normalised `[observation, goal]`: `[B, O + G]` (baselines' preprocessing)."""
-    clip, eps = config.clip_obs, config.norm_eps
-    observation = normalization.normalize(
-        observation_stats, jnp.clip(observation, -clip, clip), eps, config.norm_clip
-    )
-    goal = normalization.normalize(goal_stats, jnp.clip(goal, -clip, clip), eps, config.norm_clip)
-    return jnp.concatenate([observation, goal], axis=-1)
-
-
-def preprocess(parts: Parts, params, observation, goal):
-    """The actor's and critic's input from the run's own normaliser statistics."""
-    return normalise(parts.config, params.observation_stats, params.goal_stats, observation, goal)
-
-
-def cvae_condition(parts: Parts, params, observation, goal):
-    """The CVAE's condition: with a carried-over CVAE's own statistics where it has them."""
-    if params.cvae_stats is None:
-        return preprocess(parts, params, observation, goal)
-    return normalise(parts.config, *params.cvae_stats, observation, goal)
-
-
-def policy(parts: Parts, params: PolicyParams, observation, goal):
-    """The deterministic policy mu(s, g): `[B, A]`."""
-    return parts.networks.actor_apply(
-        params.actor_params, preprocess(parts, params, observation, goal)
-    )
+# The deterministic policy mu(s, g): `(parts, PolicyParams, observation, goal) -> [B, A]`.
+policy = acting.deterministic_action
 
 
 def init(parts: Parts, key) -> TrainingState:
     """A fresh TrainingState."""
-    config, goal_spec, networks, cvae = parts.config, parts.goal_spec, parts.networks, parts.cvae
-    cvae_config = config.cvae
+    goal_spec, networks = parts.goal_spec, parts.networks
     actor_key, critic_key, state_key = jax.random.split(key, 3)
     inputs = jnp.zeros((1, goal_spec.observation_dim + goal_spec.goal_dim))
     actor_params = networks.actor_init(actor_key, inputs)
@@ -204,20 +137,7 @@ def init(parts: Parts, key) -> TrainingState:
         goal_stats=normalization.init_statistics(goal_spec.goal_dim),
         key=state_key,
         steps=jnp.zeros((), jnp.int32),
-        cvae_state=None if cvae is None else cvae.init(jax.random.fold_in(key, 7)),
-        kl_log_alpha=(
-            jnp.log(jnp.asarray(max(cvae_config.kl_weight, 1e-8), jnp.float32))
-            if parts.use_kl
-            else None
-        ),
-        cvae_stats=(
-            (
-                normalization.init_statistics(goal_spec.observation_dim),
-                normalization.init_statistics(goal_spec.goal_dim),
-            )
-            if cvae is not None and cvae_config.init_from
-            else None
-        ),
+        **common.init_cvae_fields(parts, key),
     )
 
 
@@ -261,6 +181,16 @@ def critic_target(parts: Parts, state: TrainingState, next_inputs, reward):
     return losses.critic_target(reward, next_q, parts.discount, parts.config.clip_return)
 
 
+def critic_pull(parts: Parts, critic_params, inputs, action):
+    """`(sum of Q(s, g, a) over the batch, dQ/da [B, A])` at `action`: the critic's pull on
+    the actor's action, what the DPG loss follows."""
+
+    def q_sum(a):
+        return jnp.sum(parts.networks.critic_apply(critic_params, inputs, a))
+
+    return jax.value_and_grad(q_sum)(action)
+
+
 def actor_loss(
     parts: Parts,
     actor_params,
@@ -281,10 +211,7 @@ def actor_loss(
     rows = slice(None, config.cvae.batch_size)
     action = networks.actor_apply(actor_params, inputs)
 
-    def q_sum(a):
-        return jnp.sum(networks.critic_apply(state.critic_params, inputs, a))
-
-    q_policy, dq_da = jax.value_and_grad(q_sum)(action)
+    q_policy, dq_da = critic_pull(parts, state.critic_params, inputs, action)
     loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
     kl, kept = jnp.zeros(()), jnp.ones(())
     if parts.use_kl:
@@ -299,23 +226,13 @@ def actor_loss(
     return loss, (q_policy / action.shape[0], kl, kept, saturated)
 
 
-def tuned_log_alpha(log_alpha, kl, target: float, learning_rate: float):
-    """One step of alpha's tuning toward a target KL (as SPiRL tunes its prior weight): up
-    while the KL exceeds the target, down below it. The clip keeps alpha finite where the
-    target is below the KL's floor (the part mu cannot remove: pi~'s fixed std against the
-    prior's spread)."""
-    log_alpha = log_alpha + learning_rate * (jax.lax.stop_gradient(kl) - target)
-    return jnp.clip(log_alpha, *KL_LOG_ALPHA_RANGE)
-
-
 def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None):
     """One SGD step of the critic, the actor and (if any) the CVAE on one HER batch.
 
     Returns:
         `(state, metrics)`.
     """
-    config, networks, cvae = parts.config, parts.networks, parts.cvae
-    cvae_config = config.cvae
+    networks = parts.networks
     params = policy_params(state)
     key, cvae_key, kl_key = jax.random.split(state.key, 3)
     state = state._replace(key=key)
@@ -327,20 +244,8 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         q = networks.critic_apply(critic_params, inputs, batch.action)
         return losses.critic_loss(q, target), q
 
-    # The CVAE's rows: the first `cvae.batch_size` of the random batch (all by default).
-    rows = slice(None, cvae_config.batch_size)
-    condition = jax.lax.stop_gradient(
-        inputs[rows]
-        if state.cvae_stats is None
-        else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
-    )
-    alpha = kl_weight(config, state) if parts.use_kl else 0.0
-    q_filter = None
-    if parts.use_kl and cvae_config.q_filter:
-        # States where the critic does not rate the prior's action higher get no KL.
-        q_filter = q_filter_values(
-            parts, state, inputs[rows], condition, jax.random.fold_in(kl_key, 1)
-        )
+    guided = common.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
+    rows, condition, alpha, q_filter = guided
 
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
         state.critic_params
@@ -361,35 +266,11 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         actor_opt_state=actor_opt_state,
         steps=state.steps + 1,
     )
-    metrics = {
-        "loss/critic": critic_loss,
-        "loss/actor": loss_actor,
-        "q/mean": jnp.mean(q),
-        "q/policy": q_policy,
-        "q/target": jnp.mean(target),
-        # Fraction of the batch whose action is within 1% of max_u, in its most saturated
-        # dimension: near 1, the actor is stuck at its bounds.
-        "actor/saturated_fraction": jnp.max(saturated),
-        "her/relabelled_fraction": jnp.mean(batch.relabelled.astype(jnp.float32)),
-        "her/reward": jnp.mean(batch.reward),
-    }
-    if cvae is not None:
-        weights = jnp.ones_like(batch.reward) if cvae_weights is None else cvae_weights
-        cvae_state, cvae_metrics = cvae.train_step(
-            state.cvae_state, condition, batch.action[rows], weights[rows], cvae_key
-        )
-        state = state._replace(cvae_state=cvae_state)
-        metrics.update(cvae_metrics)
-        metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
-    if parts.use_kl:
-        metrics.update({"cvae/policy_kl": kl, "cvae/kl_weight": alpha})
-        if q_filter is not None:
-            metrics["cvae/q_filter_fraction"] = kept
-        if cvae_config.kl_target is not None:
-            log_alpha = tuned_log_alpha(
-                state.kl_log_alpha, kl, cvae_config.kl_target, config.actor_learning_rate
-            )
-            state = state._replace(kl_log_alpha=log_alpha)
+    metrics = common.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
+    state, guidance_metrics = common.guidance_step(
+        parts, state, guided, batch, cvae_weights, cvae_key, kl, kept
+    )
+    metrics.update(guidance_metrics)
     return state, metrics
 
 
@@ -413,76 +294,32 @@ def train_cycle(parts: Parts, state: TrainingState, replay: ReplayState):
     Returns:
         `(state, metrics averaged over the cycle)`.
     """
-    config, goal_spec = parts.config, parts.goal_spec
-
-    def body(carry, _):
-        key, sample_key = jax.random.split(carry.key)
-        batch = her.sample_transitions(
-            sample_key,
-            replay,
-            config.batch_size,
-            config.replay_strategy,
-            config.future_p,
-            goal_spec.reward_fn,
-        )
-        weights = None
-        if parts.cvae is not None:
-            weights = cvae_data.transition_weights(
-                config.cvae,
-                replay.episodes,
-                batch.episode,
-                batch.step,
-                batch.goal,
-                goal_spec.success_fn,
-                goal_spec.reward_fn,
-                parts.discount,
-            )
-        return sgd_step(parts, carry._replace(key=key), batch, weights)
-
-    state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
-    return target_update(parts, state), jax.tree.map(jnp.mean, metrics)
+    return common.train_cycle(parts, sgd_step, target_update, state, replay)
 
 
-def update_normalizer(parts: Parts, state: TrainingState, episodes: Episodes) -> TrainingState:
-    """The normaliser statistics updated from HER-relabelled samples of the new episodes (as
-    baselines)."""
-    config = parts.config
-    count, length = episodes.action.shape[:2]
-    key, sample_key = jax.random.split(state.key)
-    batch = her.sample_from_episodes(
-        sample_key,
-        episodes,
-        count * length,
-        config.replay_strategy,
-        config.future_p,
-        parts.goal_spec.reward_fn,
-    )
-    clip = config.clip_obs
-    return state._replace(
-        key=key,
-        observation_stats=normalization.update(
-            state.observation_stats, jnp.clip(batch.observation, -clip, clip)
-        ),
-        goal_stats=normalization.update(state.goal_stats, jnp.clip(batch.goal, -clip, clip)),
-    )
+# Fields of the state that `--init-from` copies: the policy, its critic and the normaliser
+# (the source may have had a CVAE, or none, whatever the new run has).
+POLICY_FIELDS = (
+    "actor_params",
+    "critic_params",
+    "target_actor_params",
+    "target_critic_params",
+    "observation_stats",
+    "goal_stats",
+)
 
 
-def make_learner(config: DDPGConfig, goal_spec: GoalSpec) -> Learner:
+def make_learner(config, goal_spec: GoalSpec) -> Learner:
     """The learner's pure functions for a task's GoalSpec (the top-level functions above,
     bound to this run's `Parts`)."""
-    parts = make_parts(config, goal_spec)
-    bind = functools.partial
-    return Learner(
-        init=bind(init, parts),
-        preprocess=bind(preprocess, parts),
-        cvae_condition=bind(cvae_condition, parts),
-        policy=bind(policy, parts),
-        sgd_step=bind(sgd_step, parts),
-        train_cycle=bind(train_cycle, parts),
-        update_normalizer=bind(update_normalizer, parts),
-        target_update=bind(target_update, parts),
-        config=config,
-        goal_spec=goal_spec,
-        cvae=parts.cvae,
-        parts=parts,
+    return common.bind(
+        "ddpg",
+        make_parts(config, goal_spec),
+        POLICY_FIELDS,
+        init=init,
+        behaviour_action=acting.behaviour_action,
+        evaluation_action=acting.evaluation_action,
+        policy=policy,
+        sgd_step=sgd_step,
+        target_update=target_update,
     )

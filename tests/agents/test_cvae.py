@@ -266,7 +266,7 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     from experiments.loop import evaluate_policy
 
     result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2, policy="cvae"))
-    assert result["policy"] == "cvae" and 0.0 <= result["success_rate"] <= 1.0
+    assert result["policy"] == "cvae" and result["success_rate"] in (0.0, 0.5, 1.0)
     _, (agent_fns, state) = evaluate_policy(
         "fetch_reach", config.run_dir / "checkpoints" / "latest.npz", 1, 0
     )

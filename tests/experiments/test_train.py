@@ -50,7 +50,10 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert summary["trace_counts"]["train_cycle"] == 1
     # evaluate and plot read the run.
     result = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))
-    assert 0.0 <= result["success_rate"] <= 1.0
+    # Final-step success of 3 episodes, and the same again for the same seed.
+    assert result["episodes"] == 3 and result["success_rate"] in (0.0, 1 / 3, 2 / 3, 1.0)
+    again = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))
+    assert again["success_rate"] == result["success_rate"]
     with pytest.raises(ValueError, match="has no CVAE"):
         evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3, policy="cvae"))
     from experiments import diagnose
@@ -68,10 +71,29 @@ def test_tiny_run_writes_its_outputs(tmp_path):
         summarize.summarize(run.parent, max_steps=100)
 
 
-def test_resume_reproduces_the_uninterrupted_run(tmp_path):
-    full = _config(tmp_path / "full")
+@pytest.mark.parametrize("learner", ["ddpg", "sac"])
+def test_each_learner_learns_fetch_reach_through_the_cli(tmp_path, learner, capsys):
+    from experiments import cli
+    from experiments import train as train_module
+
+    args = ["--task", "fetch_reach", "--learner", learner, "--run-root", str(tmp_path)]
+    args += ["--epochs", "6", "--stop-at-success", "0.8", "--no-video", "--eval-episodes", "10"]
+    summary = cli.run(train_module.main, TrainConfig, args)
+    assert summary["best_eval_success"] >= 0.8, summary
+    saved = json.loads((tmp_path / "fetch_reach/default/seed_0/config.json").read_text())
+    assert saved["learner"] == learner
+    # The saved policy is the learner's: evaluate rebuilds it from the run's own settings.
+    result = evaluate.main(
+        evaluate.EvaluateConfig(path=tmp_path / "fetch_reach/default/seed_0", episodes=10)
+    )
+    assert result["success_rate"] >= 0.5
+
+
+@pytest.mark.parametrize("learner", ["ddpg", "sac"])
+def test_resume_reproduces_the_uninterrupted_run(tmp_path, learner):
+    full = _config(tmp_path / "full", learner=learner)
     train(full, progress=False)
-    part = _config(tmp_path / "part", epochs=1)
+    part = _config(tmp_path / "part", epochs=1, learner=learner)
     train(part, progress=False)
     assert json.loads((part.run_dir / "config.json").read_text())["epochs"] == 1
     train(dataclasses.replace(part, epochs=3, resume=True), progress=False)
@@ -139,8 +161,32 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
     train(source, progress=False)
     target = _config(tmp_path / "target", epochs=1, init_from=source.run_dir, seed=3)
     train(target, progress=False)
-    saved = io.load_checkpoint(source.run_dir / "checkpoints" / "best.npz")["state"]
-    assert float(saved.as_dict()[".observation_stats.count"]) > 0
+    saved = io.load_checkpoint(source.run_dir / "checkpoints" / "best.npz")["state"].as_dict()
+    assert float(saved[".observation_stats.count"]) > 0
+    # The new run starts from exactly the saved policy, critic and normaliser (its own seed's
+    # fresh parameters replaced), and keeps its own key and counters.
+    import jax
+
+    from agents.checkpoint import as_tree
+    from experiments.loop import Agent, load_policy_into
+
+    agent = Agent(TINY_AGENT, __import__("tasks").load("fetch_reach").task.goal_spec)
+    fresh = agent.learner.init(jax.random.PRNGKey(3))
+    start = as_tree(load_policy_into(fresh, source.run_dir, agent.learner)).as_dict()
+    fresh = as_tree(fresh).as_dict()
+    copied = 0
+    for path, value in start.items():
+        field = path[1:].split("[")[0].split(".")[0]
+        if field in agent.learner.policy_fields:
+            np.testing.assert_array_equal(value, saved[path], err_msg=path)
+            copied += not np.array_equal(value, fresh[path])
+        else:
+            np.testing.assert_array_equal(value, fresh[path], err_msg=path)
+    assert copied > 10  # weights, biases and statistics that differ from the fresh ones
+    # A policy of the other learner does not fit: one line naming both.
+    sac = _config(tmp_path / "sac", epochs=1, init_from=source.run_dir, learner="sac")
+    with pytest.raises(ValueError, match="trained by --learner ddpg, this run is sac"):
+        train(sac, progress=False)
 
 
 @pytest.mark.parametrize(
@@ -155,6 +201,8 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
         (dict(max_minutes=0.0), "max_minutes"),
         (dict(task="hand_reach", goal_range=0.1), "need a Fetch task"),
         (dict(goal_range=0.0), "goal_range"),
+        (dict(learner="sac", agent=DDPGConfig(noise_eps=0.3)), "noise_eps is a DDPG setting"),
+        (dict(learner="td3"), "unknown learner"),
     ],
 )
 def test_bad_configs_raise_clear_errors(tmp_path, overrides, match):
@@ -201,7 +249,7 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     result = evaluate.main(
         evaluate.EvaluateConfig(path=config.run_dir, episodes=2, video=video, video_episodes=1)
     )
-    assert 0.0 <= result["success_rate"] <= 1.0
+    assert result["episodes"] == 2 and result["success_rate"] in (0.0, 0.5, 1.0)
     if config.video:
         assert (config.run_dir / "final_policy.mp4").stat().st_size > 1000
         assert video.stat().st_size > 1000

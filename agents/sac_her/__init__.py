@@ -1,0 +1,1 @@
+"""SAC + HER: a stochastic learner with the exact KL to the CVAE."""

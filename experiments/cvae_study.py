@@ -43,6 +43,9 @@ class CVAEStudyConfig:
     """Evaluation episodes per epoch."""
     stop_at_success: float | None = 0.97
     """Stop a run at this evaluation success."""
+    learner: Literal["ddpg", "sac"] = "ddpg"
+    """The learner of every run (`experiments.train --learner`); SAC's runs are named
+    `sac_cvae_<variant>...`."""
     kl_weight: float = 0.05
     """alpha of the KL variants."""
     kl_target: float | None = None
@@ -101,10 +104,12 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix += f"_{study.cvae_data}"
     if study.tag:
         suffix += f"_{study.tag}"
+    prefix = "" if study.learner == "ddpg" else f"{study.learner}_"
     return TrainConfig(
         task=study.task,
         seed=seed,
-        experiment=f"cvae_{variant}{suffix}",
+        experiment=f"{prefix}cvae_{variant}{suffix}",
+        learner=study.learner,
         run_root=study.run_root,
         epochs=study.epochs,
         num_envs=study.num_envs,

@@ -75,6 +75,9 @@ class GoalTransferConfig:
     """Evaluation episodes per epoch (and of the standard-distribution evaluation x 5)."""
     stop_at_success: float | None = None
     """Stop a run at this evaluation success (None: every run uses its whole budget)."""
+    learner: Literal["ddpg", "sac"] = "ddpg"
+    """The learner of every run (`experiments.train --learner`); SAC's study lives in
+    `<run-root>/<task>/goal_transfer_sac/`."""
     guidance: Literal["kl", "variance", "both"] = "kl"
     """The CVAE guidance of (c) and (d)."""
     q_filter: bool = True
@@ -115,15 +118,20 @@ class GoalTransferConfig:
 
     @property
     def study_dir(self) -> pathlib.Path:
-        return self.run_root / self.task / "goal_transfer"
+        return self.run_root / self.task / study_name(self.learner)
 
 
-def run_experiment(condition: str, index: int, setting: str) -> str:
+def study_name(learner: str = "ddpg") -> str:
+    """The study's folder below the task: goal_transfer (DDPG), goal_transfer_sac."""
+    return "goal_transfer" if learner == "ddpg" else f"goal_transfer_{learner}"
+
+
+def run_experiment(condition: str, index: int, setting: str, learner: str = "ddpg") -> str:
     """The experiment name (a path below the task) of one cell; setting 0 of best_earlier and
     both are the scratch and cvae runs."""
     if index == 0:
         condition = {"best_earlier": "scratch", "both": "cvae"}.get(condition, condition)
-    return f"goal_transfer/{condition}/{index}_{setting}"
+    return f"{study_name(learner)}/{condition}/{index}_{setting}"
 
 
 def run_config(
@@ -155,7 +163,8 @@ def run_config(
     return TrainConfig(
         task=study.task,
         seed=seed,
-        experiment=run_experiment(condition, index, setting),
+        experiment=run_experiment(condition, index, setting, study.learner),
+        learner=study.learner,
         run_root=study.run_root,
         epochs=schedule["epochs"],
         cycles_per_epoch=schedule["cycles_per_epoch"],
@@ -273,7 +282,11 @@ def discover(study_dir: pathlib.Path) -> tuple[tuple[str, ...], tuple[str, ...]]
 def _cells(study: GoalTransferConfig):
     for condition in study.conditions:
         for index, setting in enumerate(study.setting_names):
-            folder = study.run_root / study.task / run_experiment(condition, index, setting)
+            folder = (
+                study.run_root
+                / study.task
+                / run_experiment(condition, index, setting, study.learner)
+            )
             yield condition, index, setting, folder
 
 
@@ -408,7 +421,12 @@ def _videos(study: GoalTransferConfig, out: pathlib.Path) -> None:
     last = len(study.setting_names) - 1
     setting = study.setting_names[last]
     for condition in study.conditions:
-        run = study.run_root / study.task / run_experiment(condition, last, setting) / "seed_0"
+        run = (
+            study.run_root
+            / study.task
+            / run_experiment(condition, last, setting, study.learner)
+            / "seed_0"
+        )
         video = out / f"{condition}_{last}_{setting}.mp4"
         if video.exists() or not (run / "checkpoints" / io.BEST).exists():
             continue

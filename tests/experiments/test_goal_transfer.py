@@ -132,3 +132,15 @@ def test_keep_copies_metrics_and_configs_but_not_checkpoints(tmp_path):
     assert sorted(p.name for p in kept.iterdir()) == sorted(p.name for p in copied)
     with pytest.raises(ValueError, match="not below --run-root"):
         keep.main(keep.KeepConfig(paths=(run,), run_root=tmp_path / "elsewhere", results=results))
+
+
+def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
+    study = goal_transfer.GoalTransferConfig(task="fetch_reach", learner="sac", run_root=tmp_path)
+    config = goal_transfer.run_config(
+        study, "both", 1, 0, init_from=tmp_path / "a", cvae_from=tmp_path / "b"
+    )
+    assert config.learner == "sac" and config.validate()
+    setting = study.setting_names[1]
+    assert config.experiment == f"goal_transfer_sac/both/1_{setting}"
+    assert study.study_dir == tmp_path / "fetch_reach" / "goal_transfer_sac"
+    assert config.agent.cvae.q_filter and config.agent.cvae.init_from == str(tmp_path / "b")

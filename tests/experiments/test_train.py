@@ -320,6 +320,9 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     assert named.experiment == "cvae_kl_qfilter_reached"
     assert named.agent.cvae.data == "reached" and named.agent.cvae.q_filter
     assert not cvae_study.variant_config(old_filter, "variance", 0).agent.cvae.q_filter
+    sac = cvae_study.variant_config(cvae_study.CVAEStudyConfig(learner="sac"), "kl", 0)
+    assert (sac.experiment, sac.learner) == ("sac_cvae_kl", "sac")
+    sac.validate()
     tuned = dataclasses.replace(study, kl_target=3.0)
     auto = cvae_study.variant_config(tuned, "kl", 1)
     assert auto.experiment == "cvae_kl_transfer_frozen_kltarget3_left"

@@ -57,9 +57,16 @@ class CVAEStudyConfig:
     """Samples of the KL estimate (8: half the CVAE default, for the study's time budget)."""
     q_filter: bool = False
     """Q-filter the KL of the KL variants (`--agent.cvae.q-filter`); runs named `..._qfilter`."""
-    cvae_data: Literal["unmet_then_reached", "reached"] = "unmet_then_reached"
+    cvae_data: Literal["unmet_then_reached", "reached", "all_weighted"] = "unmet_then_reached"
     """What the CVAE learns from (`--agent.cvae.data`); `reached` (the setting before the
-    default filter existed) names the runs `..._reached`."""
+    default filter existed) names the runs `..._reached`; `all_weighted` (every transition
+    weighted by its standardised return-to-go, trained with the IWAE bound) `..._all_weighted`."""
+    weight_temperature: float = 1.0
+    """Temperature of `all_weighted` (`--agent.cvae.weight-temperature`)."""
+    reward_type: Literal["sparse", "dense"] = "sparse"
+    """Reward of every run; `dense` names the runs `..._dense`."""
+    cycles_per_epoch: int | None = None
+    """Training cycles per epoch (None: the task's published number)."""
     cvae_from: str | None = None
     """Start every guided variant from this run's CVAE (transfer from other goal settings)."""
     freeze_cvae: bool = False
@@ -88,6 +95,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         kl_estimator=study.kl_estimator,
         kl_samples=study.kl_samples,
         data=study.cvae_data,
+        objective="iwae" if study.cvae_data == "all_weighted" else "elbo",
+        weight_temperature=study.weight_temperature,
         q_filter=study.q_filter and variant in ("kl", "both"),
         kl_target=study.kl_target if variant in ("kl", "both") else None,
         init_from=study.cvae_from if variant != "vanilla" else None,
@@ -102,6 +111,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix += "_qfilter"
     if study.cvae_data != "unmet_then_reached" and variant != "vanilla":
         suffix += f"_{study.cvae_data}"
+    if study.reward_type != "sparse":
+        suffix += f"_{study.reward_type}"
     if study.tag:
         suffix += f"_{study.tag}"
     prefix = "" if study.learner == "ddpg" else f"{study.learner}_"
@@ -112,7 +123,9 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         learner=study.learner,
         run_root=study.run_root,
         epochs=study.epochs,
+        cycles_per_epoch=study.cycles_per_epoch,
         num_envs=study.num_envs,
+        reward_type=study.reward_type,
         eval_episodes=study.eval_episodes,
         stop_at_success=study.stop_at_success,
         goal_offset=study.goal_offset,

@@ -320,6 +320,11 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     assert named.experiment == "cvae_kl_qfilter_reached"
     assert named.agent.cvae.data == "reached" and named.agent.cvae.q_filter
     assert not cvae_study.variant_config(old_filter, "variance", 0).agent.cvae.q_filter
+    dense = cvae_study.CVAEStudyConfig(cvae_data="all_weighted", reward_type="dense")
+    weighted = cvae_study.variant_config(dense, "variance", 2)
+    assert weighted.experiment == "cvae_variance_all_weighted_dense"
+    assert weighted.agent.cvae.objective == "iwae" and weighted.reward_type == "dense"
+    assert cvae_study.variant_config(dense, "vanilla", 2).experiment == "cvae_vanilla_dense"
     sac = cvae_study.variant_config(cvae_study.CVAEStudyConfig(learner="sac"), "kl", 0)
     assert (sac.experiment, sac.learner) == ("sac_cvae_kl", "sac")
     sac.validate()

@@ -1,0 +1,1 @@
+"""Comparison runs with other codebases (optional; not dependencies of cvae-her)."""

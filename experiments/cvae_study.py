@@ -10,21 +10,21 @@ continues where it stopped.
 """
 
 import dataclasses
+import functools
 import pathlib
 from typing import Literal
 
 import tasks
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import cli, io, plot, summarize
+from experiments import cli, grid, io, plot, summarize
 from experiments.config import TrainConfig
-from experiments.loop import train
 
 Variant = Literal["vanilla", "variance", "kl", "both"]
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class CVAEStudyConfig:
+class CVAEStudyConfig(grid.RayOptions):
     """The study's grid and the shared training settings."""
 
     task: str = "fetch_push"
@@ -135,21 +135,22 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
     )
 
 
-def main(study: CVAEStudyConfig) -> str:
-    experiments, unfinished = [], []
+def main(study: CVAEStudyConfig, train_fn=None) -> str:
+    experiments, unfinished, jobs = [], [], []
     for variant in study.variants:
         for seed in study.seeds:
             config = variant_config(study, variant, seed)
-            if io.run_finished(config):
-                continue
             if study.report_only:
-                if config.run_dir.exists():
+                if config.run_dir.exists() and not io.run_finished(config):
                     unfinished.append(f"{config.experiment}/seed_{seed}")
                 continue
-            resume = (config.run_dir / "checkpoints" / io.LATEST).exists()
-            train(dataclasses.replace(config, resume=resume))
-        if any(config.run_dir.parent.glob("seed_*")):
-            experiments.append(config.run_dir.parent)
+            config = grid.threads_for(study, config)
+            jobs.append(
+                grid.Job(str(config.run_dir), functools.partial(grid.train_run, config, train_fn))
+            )
+        experiments.append(config.run_dir.parent)
+    grid.run_jobs(jobs, study)
+    experiments = [path for path in experiments if any(path.glob("seed_*"))]
     if not experiments:
         raise FileNotFoundError(f"no runs of this grid under {study.run_root / study.task}")
     out = study.run_root / study.task

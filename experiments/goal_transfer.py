@@ -24,6 +24,7 @@ thresholds per setting and condition, and a video per condition on the last sett
 
 import csv
 import dataclasses
+import functools
 import json
 import pathlib
 from typing import Literal
@@ -32,7 +33,7 @@ import numpy as np
 
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import cli, io, summarize
+from experiments import cli, grid, io, summarize
 from experiments.config import TrainConfig, env_kwargs
 
 Condition = Literal["scratch", "best_earlier", "cvae", "both", "no_her"]
@@ -52,7 +53,7 @@ STANDARD_EVAL = "standard_eval.json"
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class GoalTransferConfig:
+class GoalTransferConfig(grid.RayOptions):
     """The study's grid and its shared settings (None: the task's schedule in SCHEDULES)."""
 
     task: str = "fetch_reach"
@@ -194,30 +195,24 @@ def best_run(run_dirs: list[pathlib.Path]) -> pathlib.Path:
     return best
 
 
-def _train(config: TrainConfig, train_fn) -> None:
-    if io.run_finished(config):
-        return
-    resume = (config.run_dir / "checkpoints" / io.LATEST).exists()
-    train_fn(dataclasses.replace(config, resume=resume))
+def chain_run(study, condition: str, index: int, seed: int, train_fn, earlier) -> str:
+    """Trains (or resumes, or keeps) setting `index` of one condition's chain for one seed;
+    `earlier`: the chain's run directories of the settings before it (their results)."""
+    earlier = [pathlib.Path(run) for run in earlier]
+    init_from = best_run(earlier) if index and condition in ("best_earlier", "both") else None
+    cvae_from = earlier[-1] if index and condition in ("cvae", "both") else None
+    config = grid.threads_for(
+        study, run_config(study, condition, index, seed, init_from, cvae_from)
+    )
+    return grid.train_run(config, train_fn)
 
 
-def run_chain(study: GoalTransferConfig, condition: str, seed: int, train_fn=None) -> list:
-    """Trains (or resumes, or keeps) every setting of one condition's chain for one seed.
+def standard_evaluation(study, seed: int, last) -> str:
+    """Evaluates the best policy of a chain's last run on the task's standard goal
+    distribution (once; written to its `standard_eval.json`)."""
+    from experiments.loop import evaluate_policy
 
-    Returns:
-        The run directories of the chain, setting by setting.
-    """
-    from experiments.loop import evaluate_policy, train
-
-    train_fn = train_fn or (lambda config: train(config))
-    run_dirs: list[pathlib.Path] = []
-    for index in range(len(study.setting_names)):
-        init_from = best_run(run_dirs) if index and condition in ("best_earlier", "both") else None
-        cvae_from = run_dirs[-1] if index and condition in ("cvae", "both") else None
-        config = run_config(study, condition, index, seed, init_from, cvae_from)
-        _train(config, train_fn)
-        run_dirs.append(config.run_dir)
-    last = run_dirs[-1]
+    (last,) = [pathlib.Path(run) for run in last]
     standard = last / STANDARD_EVAL
     if not standard.exists():
         saved = json.loads((last / "config.json").read_text())
@@ -233,7 +228,36 @@ def run_chain(study: GoalTransferConfig, condition: str, seed: int, train_fn=Non
         io.write_text_atomic(
             standard, json.dumps({"episodes": episodes, "success_rate": success}) + "\n"
         )
-    return run_dirs
+    return str(standard)
+
+
+def jobs(study: GoalTransferConfig, train_fn=None) -> list[grid.Job]:
+    """The study's grid: every setting of every condition's chain for every seed (a setting
+    after the runs it starts from), then the standard evaluation of each chain's last run.
+    Cells that are one run (setting 0 of best_earlier and scratch) are one job."""
+    out, listed = [], set()
+    count = len(study.setting_names)
+    for seed in study.seeds:
+        for condition in study.conditions:
+            chain = []
+            for index in range(count):
+                key = str(
+                    study.run_root
+                    / study.task
+                    / run_experiment(condition, index, study.setting_names[index], study.learner)
+                    / f"seed_{seed}"
+                )
+                if key not in listed:
+                    run = functools.partial(chain_run, study, condition, index, seed, train_fn)
+                    out.append(grid.Job(key, run, tuple(chain)))
+                    listed.add(key)
+                chain.append(key)
+            evaluation = f"{chain[-1]}/{STANDARD_EVAL}"
+            if evaluation not in listed:
+                run = functools.partial(standard_evaluation, study, seed)
+                out.append(grid.Job(evaluation, run, (chain[-1],)))
+                listed.add(evaluation)
+    return out
 
 
 def main(study: GoalTransferConfig, train_fn=None) -> str:
@@ -253,9 +277,7 @@ def main(study: GoalTransferConfig, train_fn=None) -> str:
         return text
     study.setting_names  # noqa: B018  (raises on an unknown task or setting)
     if not study.report_only:
-        for seed in study.seeds:
-            for condition in study.conditions:
-                run_chain(study, condition, seed, train_fn)
+        grid.run_jobs(jobs(study, train_fn), study)
     return report(study)
 
 

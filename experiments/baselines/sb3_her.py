@@ -103,6 +103,11 @@ def evaluate(model, env, episodes: int) -> float:
 
 
 def main(config: SB3Config) -> dict:
+    import torch
+
+    # With dm_control imported first, torch 2.13's first optimizer crashed (a segfault in its
+    # compile wrapper); one optimizer step before the import avoids it.
+    torch.optim.Adam([torch.zeros(1, requires_grad=True)]).step()
     from tasks.gym_adapter import GymGoalEnv
 
     run_dir = config.run_root / config.task / f"sb3_{config.algorithm}" / f"seed_{config.seed}"

@@ -1,0 +1,167 @@
+"""Study grids on Ray: the same results as sequentially, chains as dependencies, a worker
+killed mid-run, a driver killed and started again, an unreachable cluster."""
+
+import functools
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from experiments import cvae_study, grid, io
+from experiments.loop import train
+from tests.helpers import TINY_AGENT
+
+pytest.importorskip("ray")
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+@pytest.fixture(scope="module", autouse=True)
+def ray_instance():
+    """One local Ray instance for the in-process tests (it takes seconds to start)."""
+    import ray
+
+    grid.connect(grid.RayOptions(ray=True))
+    yield
+    ray.shutdown()
+
+
+def _tiny(config, pid_file=None):
+    """A cvae_study cell on the tiny budget (module level: Ray workers import it); writes the
+    process id of the worker that runs it to `pid_file`."""
+    tiny = config.__class__(
+        **{**vars(config), "agent": TINY_AGENT, "cycles_per_epoch": 1, "eval_episodes": 2}
+    )
+    if pid_file is not None:
+        pathlib.Path(pid_file).write_text(str(os.getpid()))
+    return train(tiny, progress=False)
+
+
+def _study(tmp_path, **overrides):
+    settings = dict(
+        task="fetch_reach",
+        variants=("vanilla",),
+        seeds=(0, 1),
+        epochs=2,
+        num_envs=2,
+        batch_size=32,
+        eval_episodes=2,
+        run_root=tmp_path,
+        stop_at_success=None,
+    )
+    return cvae_study.CVAEStudyConfig(**{**settings, **overrides})
+
+
+COMPARED = ("env_steps", "sgd_steps", "eval/success_rate", "train/success_rate", "loss/critic")
+
+
+def test_a_ray_grid_gives_the_sequential_results(tmp_path):
+    cvae_study.main(_study(tmp_path / "sequential"), train_fn=_tiny)
+    cvae_study.main(_study(tmp_path / "ray", ray=True), train_fn=_tiny)
+    for seed in (0, 1):
+        a = io.read_metrics(tmp_path / f"sequential/fetch_reach/cvae_vanilla/seed_{seed}")
+        b = io.read_metrics(tmp_path / f"ray/fetch_reach/cvae_vanilla/seed_{seed}")
+        assert [r["epoch"] for r in a] == [r["epoch"] for r in b] == [0, 1]
+        for x, y in zip(a, b):
+            for key in COMPARED:  # the same seeds; XLA's threading may round differently
+                np.testing.assert_allclose(x[key], y[key], rtol=1e-4, err_msg=key)
+    assert (tmp_path / "ray/fetch_reach/cvae_study.md").exists()
+
+
+def _record(log: str, name: str, dependencies):
+    with open(log, "a") as out:
+        out.write(json.dumps({"name": name, "start": time.time(), "after": dependencies}) + "\n")
+    time.sleep(0.5)
+    with open(log, "a") as out:
+        out.write(json.dumps({"name": name, "end": time.time()}) + "\n")
+    return name
+
+
+def test_chains_are_dependencies_on_ray(tmp_path):
+    log = str(tmp_path / "log.jsonl")
+    jobs = [
+        grid.Job("a0", functools.partial(_record, log, "a0")),
+        grid.Job("b0", functools.partial(_record, log, "b0")),
+        grid.Job("a1", functools.partial(_record, log, "a1"), ("a0",)),
+        grid.Job("a2", functools.partial(_record, log, "a2"), ("a0", "a1")),
+    ]
+    results = grid.run_jobs(jobs, grid.RayOptions(ray=True))
+    assert results == {"a0": "a0", "b0": "b0", "a1": "a1", "a2": "a2"}
+    lines = [json.loads(line) for line in open(log)]
+    start = {r["name"]: r["start"] for r in lines if "start" in r}
+    end = {r["name"]: r["end"] for r in lines if "end" in r}
+    after = {r["name"]: r["after"] for r in lines if "start" in r}
+    assert after["a2"] == ["a0", "a1"]  # the results of its dependencies, in order
+    assert start["a1"] >= end["a0"] and start["a2"] >= end["a1"]
+    assert start["b0"] < end["a0"]  # independent jobs run side by side on the 2 CPUs
+    with pytest.raises(ValueError, match="not listed before"):
+        grid.run_jobs([jobs[2]])
+
+
+def test_a_worker_killed_mid_run_resumes_on_another_with_every_epoch_once(tmp_path):
+    pid_file = tmp_path / "pid"
+    study = _study(tmp_path, seeds=(0,), epochs=6, ray=True)
+    run = tmp_path / "fetch_reach/cvae_vanilla/seed_0"
+    errors = []
+
+    def drive():
+        try:
+            cvae_study.main(study, train_fn=functools.partial(_tiny, pid_file=str(pid_file)))
+        except Exception as error:  # reported below
+            errors.append(error)
+
+    driver = threading.Thread(target=drive)
+    driver.start()
+    deadline = time.time() + 240
+    while time.time() < deadline:
+        if (run / "metrics.jsonl").exists() and len(io.read_metrics(run)) >= 2:
+            break
+        time.sleep(0.2)
+    first = int(pid_file.read_text())
+    os.kill(first, signal.SIGKILL)
+    driver.join(timeout=300)
+    assert not errors, errors
+    assert int(pid_file.read_text()) != first  # retried in another worker process
+    assert [r["epoch"] for r in io.read_metrics(run)] == list(range(6))
+
+
+def test_an_unreachable_cluster_is_one_clear_error():
+    job = grid.Job("x", functools.partial(_record, os.devnull, "x"))
+    with pytest.raises(ValueError, match="cannot reach a Ray cluster at 127.0.0.1:9"):
+        grid.run_jobs([job], grid.RayOptions(ray_address="127.0.0.1:9"))
+    with pytest.raises(ValueError, match="HOST:PORT"):
+        grid.run_jobs([job], grid.RayOptions(ray_address="nowhere"))
+
+
+def test_a_killed_driver_started_again_continues_the_grid(tmp_path):
+    args = [sys.executable, "-m", "experiments.cvae_study", "--task", "fetch_reach"]
+    args += ["--variants", "vanilla", "--seeds", "0", "1", "--epochs", "2"]
+    args += ["--cycles-per-epoch", "1", "--num-envs", "2", "--batch-size", "32"]
+    args += ["--eval-episodes", "2", "--run-root", str(tmp_path), "--ray", "--cpus-per-run", "2"]
+    first = tmp_path / "fetch_reach/cvae_vanilla/seed_0"
+    driver = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+    try:
+        deadline = time.time() + 240
+        while time.time() < deadline and not (first / "success_rate.png").exists():
+            time.sleep(0.2)
+        assert (first / "success_rate.png").exists(), driver.stdout.read()[-2000:]
+        driver.send_signal(signal.SIGKILL)
+        driver.wait()
+        before = (first / "metrics.jsonl").stat().st_mtime_ns
+        again = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=300)
+        assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
+    finally:  # last in the module: this stops every Ray process of the machine
+        driver.kill()
+        subprocess.run(
+            [sys.executable, "-m", "ray.scripts.scripts", "stop", "--force"], capture_output=True
+        )
+    assert (first / "metrics.jsonl").stat().st_mtime_ns == before  # not trained again
+    second = tmp_path / "fetch_reach/cvae_vanilla/seed_1"
+    assert [r["epoch"] for r in io.read_metrics(second)] == [0, 1]

@@ -265,7 +265,12 @@ def main(study: GoalTransferConfig, train_fn=None) -> str:
 
     if study.list:
         lines = [f"{study.task}:"] + [
-            f"  {s.name:<11} offset {s.target_offset}, half-width {s.target_range} m"
+            f"  {s.name:<18}"
+            + (
+                f" offset {s.target_offset}, half-width {s.target_range} m"
+                if s.target_offset is not None
+                else ""
+            )
             + (f", lifted with p {s.air_probability}" if s.air_probability is not None else "")
             + f": {s.description}"
             for s in goal_settings.SETTINGS.get(study.task, ())
@@ -466,7 +471,7 @@ def plot_settings(path: pathlib.Path, samples: int = 300) -> pathlib.Path:
     import tasks
     from tasks import goal_settings
 
-    task_names = list(goal_settings.SETTINGS)
+    task_names = [task for task in goal_settings.SETTINGS if task.startswith("fetch_")]
     figure, axes = plt.subplots(1, len(task_names), figsize=(4.2 * len(task_names), 4.4))
     for axis, task in zip(axes, task_names):
         for index, setting in enumerate(goal_settings.SETTINGS[task]):

@@ -205,7 +205,7 @@ def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
             )
             print(
                 f"[{time.perf_counter() - begin:6.0f}s] {verdict} {key}: {len(results)} done, "
-                f"{running} running, {len(failed)} failed, "
+                f"{running} running or queued, {len(failed)} failed, "
                 f"{len(jobs) - len(finished) - running} waiting",
                 flush=True,
             )

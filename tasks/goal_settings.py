@@ -1,4 +1,7 @@
-"""Named goal settings of the Fetch tasks: distinct goal distributions inside the robot's reach.
+"""Named goal settings of the Fetch and Shadow Hand tasks: distinct goal distributions inside
+what the robot can reach.
+
+Fetch:
 
 A goal setting is a set of task options (`target_offset`, `target_range`, and for lifted goals
 `air_probability`): the task draws its goals from the cube of half-width `target_range` (m)
@@ -8,10 +11,16 @@ with probability `air_probability`. The standard region is the task's own (offse
 fifth region per task. x points away from the robot ("far"), y to the robot's left ("left").
 
     tasks.load("fetch_push", **goal_settings.task_kwargs("fetch_push", "far_left"))
+
+Hand (the rotate tasks): a goal setting is a `RotationRegion` of the goal orientation
+(`goal_rotation`): a range of target yaw for rotate_z, the faces that may point up for
+rotate_parallel, a cone of the object's axis for rotate_xyz, the egg and the pen. The start
+orientation stays the task's own.
 """
 
 import dataclasses
 import difflib
+import math
 
 # Half-width of a quadrant: half of the standard 0.15 m (robot-facts A8).
 _QUADRANT = 0.075
@@ -32,16 +41,45 @@ class GoalSetting:
 
     name: str
     description: str
-    target_offset: tuple[float, float, float]
-    target_range: float
+    target_offset: tuple[float, float, float] | None = None
+    target_range: float | None = None
     air_probability: float | None = None
+    goal_rotation: "RotationRegion | None" = None
 
     def task_kwargs(self) -> dict:
         """The `tasks.load` options of this setting."""
-        kwargs = {"target_offset": self.target_offset, "target_range": self.target_range}
+        kwargs = {}
+        if self.target_offset is not None:
+            kwargs["target_offset"] = self.target_offset
+            kwargs["target_range"] = self.target_range
         if self.air_probability is not None:
             kwargs["air_probability"] = self.air_probability
+        if self.goal_rotation is not None:
+            kwargs["goal_rotation"] = self.goal_rotation
         return kwargs
+
+
+@dataclasses.dataclass(frozen=True)
+class RotationRegion:
+    """Where a hand task's goal orientations lie.
+
+    Attributes:
+        yaw_range: (low, high) rad of the turn about the vertical axis (rotate_z; the z turn of
+            rotate_parallel).
+        up_faces: rotate_parallel: the cube faces that may point up, of "+x", "-x", "+y", "-y",
+            "+z", "-z" (object frame); None: all six.
+        cone_axis: rotate_xyz, egg, pen: the goal's rotated object z axis lies within
+            `cone_angle` rad of this world direction (None: anywhere).
+        cone_angle: the cone's half-angle (rad).
+    """
+
+    yaw_range: tuple[float, float] = (-math.pi, math.pi)
+    up_faces: tuple[str, ...] | None = None
+    cone_axis: tuple[float, float, float] | None = None
+    cone_angle: float = math.pi
+
+
+FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
 def _quadrants(what: str) -> list[GoalSetting]:
@@ -87,6 +125,83 @@ SETTINGS: dict[str, tuple[GoalSetting, ...]] = {
         ),
     ),
 }
+
+
+def _yaws(what: str) -> list[GoalSetting]:
+    """The four quarters of target yaw (90 deg each, centred front, left, back, right) and a
+    narrow 30 deg range about the front."""
+    centres = {"yaw_front": 0.0, "yaw_left": 90.0, "yaw_back": 180.0, "yaw_right": -90.0}
+    out = [
+        GoalSetting(
+            name,
+            f"{what} turned {centre - 45:+.0f} to {centre + 45:+.0f} deg about the vertical",
+            goal_rotation=RotationRegion(
+                yaw_range=(math.radians(centre - 45), math.radians(centre + 45))
+            ),
+        )
+        for name, centre in centres.items()
+    ]
+    narrow = RotationRegion(yaw_range=(math.radians(-15), math.radians(15)))
+    out.append(GoalSetting("yaw_narrow", f"{what} turned -15 to +15 deg", goal_rotation=narrow))
+    return out
+
+
+def _faces(what: str) -> list[GoalSetting]:
+    """Which cube face points up (any yaw), and all faces within +-45 deg of yaw."""
+    subsets = {
+        "top_up": ("+z",),
+        "bottom_up": ("-z",),
+        "x_face_up": ("+x", "-x"),
+        "y_face_up": ("+y", "-y"),
+    }
+    out = [
+        GoalSetting(
+            name,
+            f"{what} with its {' or '.join(faces)} face up, any yaw",
+            goal_rotation=RotationRegion(up_faces=faces),
+        )
+        for name, faces in subsets.items()
+    ]
+    narrow = RotationRegion(yaw_range=(math.radians(-45), math.radians(45)))
+    out.append(
+        GoalSetting(
+            "any_face_yaw_front", f"{what}, any face up, yaw within 45 deg", goal_rotation=narrow
+        )
+    )
+    return out
+
+
+def _cones(what: str) -> list[GoalSetting]:
+    """Five cones of 45 deg half-angle for the object's axis: up, and tilted 60 deg toward the
+    four horizontal directions."""
+    tilt, half = math.radians(60), math.radians(45)
+    directions = {
+        "up": (0.0, 0.0, 1.0),
+        "tilt_far": (math.sin(tilt), 0.0, math.cos(tilt)),
+        "tilt_near": (-math.sin(tilt), 0.0, math.cos(tilt)),
+        "tilt_left": (0.0, math.sin(tilt), math.cos(tilt)),
+        "tilt_right": (0.0, -math.sin(tilt), math.cos(tilt)),
+    }
+    return [
+        GoalSetting(
+            name,
+            f"{what} axis within 45 deg of "
+            + ("vertical" if name == "up" else f"{name.replace('_', ' ')} (60 deg off vertical)"),
+            goal_rotation=RotationRegion(cone_axis=axis, cone_angle=half),
+        )
+        for name, axis in directions.items()
+    ]
+
+
+SETTINGS.update(
+    {
+        "hand_block_rotate_z": tuple(_yaws("block goals")),
+        "hand_block_rotate_parallel": tuple(_faces("block goals")),
+        "hand_block_rotate_xyz": tuple(_cones("block goals: the block's z")),
+        "hand_egg_rotate": tuple(_cones("egg goals: the egg's z")),
+        "hand_pen_rotate": tuple(_cones("pen goals: the pen's (long) z")),
+    }
+)
 
 
 def names(task: str) -> tuple[str, ...]:

@@ -12,6 +12,7 @@ import itertools
 import mujoco
 import numpy as np
 from dm_control import composer
+from scipy.spatial.transform import Rotation
 
 from tasks.base import GoalTask
 from tasks.common import kernels, registry
@@ -19,6 +20,7 @@ from tasks.common.assets import asset_path
 from tasks.common.goals import GoalSpec, pose_goal_fns, position_goal_fns, quaternion_multiply
 from tasks.entities.props import TargetMarker, check_prop, hand_object
 from tasks.entities.robots import FINGERTIPS, ShadowHand
+from tasks.goal_settings import FACES, RotationRegion
 
 MOUNT_POS = (1.0, 1.25, 0.15)
 MOUNT_EULER = (1.5708, 0.0, 3.14159)
@@ -71,19 +73,74 @@ def _parallel_quats() -> np.ndarray:
 PARALLEL_QUATS = _parallel_quats()
 
 
-def sample_rotation(mode: str, random_state) -> np.ndarray:
-    """A unit quaternion for a rotation mode: "z", "parallel" or "xyz" (robot-facts B8)."""
-    z_turn = _axis_angle_quat([0, 0, 1], random_state.uniform(-np.pi, np.pi))
+def _up_face(quat) -> str:
+    """The object-frame face ("+x" ... "-z") that points up after rotation `quat` (w, x, y, z)."""
+    up = Rotation.from_quat(quat, scalar_first=True).inv().apply([0.0, 0.0, 1.0])
+    axis = int(np.argmax(np.abs(up)))
+    return ("+" if up[axis] > 0 else "-") + "xyz"[axis]
+
+
+PARALLEL_UP_FACES = tuple(_up_face(quat) for quat in PARALLEL_QUATS)
+# Draws of the reference's xyz distribution before a cone of goal orientations gives up.
+CONE_TRIES = 10_000
+
+
+def sample_rotation(mode: str, random_state, region: RotationRegion | None = None) -> np.ndarray:
+    """A unit quaternion for a rotation mode: "z", "parallel" or "xyz" (robot-facts B8),
+    inside `region` (a goal setting's range of yaw, up faces or cone; None: anywhere)."""
+    region = region or RotationRegion()
+    z_turn = _axis_angle_quat([0, 0, 1], random_state.uniform(*region.yaw_range))
     if mode == "z":
         return z_turn
     if mode == "parallel":
-        return quaternion_multiply(
-            z_turn, PARALLEL_QUATS[random_state.randint(len(PARALLEL_QUATS))]
-        )
+        allowed = [
+            index
+            for index, face in enumerate(PARALLEL_UP_FACES)
+            if region.up_faces is None or face in region.up_faces
+        ]
+        choice = allowed[random_state.randint(len(allowed))]
+        return quaternion_multiply(z_turn, PARALLEL_QUATS[choice])
     if mode == "xyz":
-        axis = random_state.uniform(-1.0, 1.0, size=3)
-        return _axis_angle_quat(axis, random_state.uniform(-np.pi, np.pi))
+        cosine = np.cos(region.cone_angle)
+        for _ in range(CONE_TRIES):
+            axis = random_state.uniform(-1.0, 1.0, size=3)
+            quat = _axis_angle_quat(axis, random_state.uniform(-np.pi, np.pi))
+            if region.cone_axis is None:
+                return quat
+            z_axis = Rotation.from_quat(quat, scalar_first=True).apply([0.0, 0.0, 1.0])
+            if np.dot(z_axis, region.cone_axis) / np.linalg.norm(region.cone_axis) >= cosine:
+                return quat
+        raise ValueError(f"no orientation found in the cone {region}")
     raise ValueError(f"unknown rotation mode {mode!r}; expected z, parallel or xyz")
+
+
+def check_rotation_region(region: RotationRegion, mode: str) -> None:
+    """ValueError unless `region` suits rotation `mode` (yaw for z and parallel, faces for
+    parallel, a cone for xyz) and its numbers are sound."""
+    low, high = region.yaw_range
+    if not (np.isfinite([low, high]).all() and low <= high):
+        raise ValueError(
+            f"goal_rotation yaw_range must be finite with low <= high, got {low, high}"
+        )
+    if region.yaw_range != RotationRegion().yaw_range and mode == "xyz":
+        raise ValueError("goal_rotation yaw_range needs a rotate_z or rotate_parallel task")
+    if region.up_faces is not None:
+        if mode != "parallel":
+            raise ValueError("goal_rotation up_faces needs a rotate_parallel task")
+        unknown = [face for face in region.up_faces if face not in FACES]
+        if unknown or not region.up_faces:
+            raise ValueError(
+                f"goal_rotation up_faces must be some of {FACES}, got {region.up_faces}"
+            )
+    if region.cone_axis is not None:
+        if mode != "xyz":
+            raise ValueError("goal_rotation cone_axis needs a task with xyz goal rotations")
+        if not (np.isfinite(region.cone_axis).all() and np.linalg.norm(region.cone_axis) > 0):
+            raise ValueError(f"goal_rotation cone_axis must be a direction, got {region.cone_axis}")
+        if not 0 < region.cone_angle <= np.pi:
+            raise ValueError(
+                f"goal_rotation cone_angle must be in (0, pi], got {region.cone_angle}"
+            )
 
 
 class _HandTaskBase(GoalTask):
@@ -204,6 +261,8 @@ class HandManipulateTask(_HandTaskBase):
         touch_sensors: None, "boolean" or "continuous": append the 18 touch readings of the
             palm and finger segments to the observation (61 + 18).
         prop: any free `composer.Entity` as the object (its marker is then a plain sphere).
+        goal_rotation: a goal setting's region of goal orientations
+            (`tasks.goal_settings.RotationRegion`); None: the task's own distribution.
     """
 
     def __init__(
@@ -220,6 +279,7 @@ class HandManipulateTask(_HandTaskBase):
         touch_sensors: str | None = None,
         prop: composer.Entity | None = None,
         episode_length: int = 100,
+        goal_rotation: RotationRegion | None = None,
     ):
         if target_position not in ("random", "ignore"):
             raise ValueError(f"target_position must be random or ignore, got {target_position!r}")
@@ -227,6 +287,9 @@ class HandManipulateTask(_HandTaskBase):
             raise ValueError(f"target_rotation must be z, parallel or xyz, got {target_rotation!r}")
         if prop is not None:
             check_prop(prop, f"hand_{object_kind}")
+        if goal_rotation is not None:
+            check_rotation_region(goal_rotation, target_rotation)
+        self._goal_rotation = goal_rotation
         super().__init__(
             episode_length=episode_length,
             relative_control=relative_control,
@@ -306,7 +369,7 @@ class HandManipulateTask(_HandTaskBase):
         position = physics.data.qpos[adr : adr + 3].copy()
         if self._target_position == "random":
             position = position + random_state.uniform(TARGET_RANGE[:, 0], TARGET_RANGE[:, 1])
-        quat = sample_rotation(self._target_rotation, random_state)
+        quat = sample_rotation(self._target_rotation, random_state, self._goal_rotation)
         return position + self._layout.marker_offset, quat
 
     def observe(self, data):

@@ -39,6 +39,9 @@ class CVAEStudyConfig(grid.RayOptions):
     """Episodes per cycle."""
     batch_size: int = 1024
     """SGD batch size."""
+    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    """Hidden widths of the actor and critic; other than the default, the runs are named
+    `..._h<W1>x<W2>...`."""
     eval_episodes: int = 50
     """Evaluation episodes per epoch."""
     stop_at_success: float | None = 0.97
@@ -113,6 +116,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix += f"_{study.cvae_data}"
     if study.reward_type != "sparse":
         suffix += f"_{study.reward_type}"
+    if study.hidden_sizes != CVAEStudyConfig.hidden_sizes:
+        suffix += "_h" + "x".join(str(width) for width in study.hidden_sizes)
     if study.tag:
         suffix += f"_{study.tag}"
     prefix = "" if study.learner == "ddpg" else f"{study.learner}_"
@@ -131,7 +136,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         goal_offset=study.goal_offset,
         goal_range=study.goal_range,
         video=False,
-        agent=DDPGConfig(batch_size=study.batch_size, cvae=cvae),
+        agent=DDPGConfig(batch_size=study.batch_size, hidden_sizes=study.hidden_sizes, cvae=cvae),
     )
 
 

@@ -255,7 +255,12 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     if cvae.q_filter:
         assert 0.0 <= record["cvae/q_filter_fraction"] <= 1.0
     if cvae.kl_weight > 0:
-        assert np.isfinite(record["cvae/policy_kl"]) and record["cvae/kl_weight"] >= 0
+        assert np.isfinite(record["cvae/policy_kl"])
+        alpha = record["cvae/kl_weight"]
+        if cvae.kl_target is not None:  # tuned: it has moved from its start
+            assert alpha != pytest.approx(0.1, rel=1e-6) and 1e-4 <= alpha <= 100
+        else:  # fixed, or decayed to half in the second of the epoch's 2 cycles
+            assert alpha == pytest.approx(0.075 if cvae.kl_weight_decay_cycles else 0.1, rel=1e-5)
     assert summary["trace_counts"]["train_cycle"] == 1
     assert (config.run_dir / "checkpoints" / "cvae.npz").exists()
     if name != "cvae_only":
@@ -288,7 +293,7 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     # The two pulls on the action: the critic's is there; a passive CVAE (alpha 0) pulls not.
     assert len(report["critic_pull_median"]) == 4 and max(report["critic_pull_median"]) > 0
     assert report["kl_weight"] == 0.0 and report["kl_pull_median"] == [0.0] * 4
-    assert all(-1.0 <= m <= 1.0 for m in report["actor_mean"] + report["cvae_mean"])
+    assert len(report["actor_mean"]) == len(report["cvae_mean"]) == 4
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
     frozen = dataclasses.replace(

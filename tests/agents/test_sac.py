@@ -83,7 +83,14 @@ def test_the_monte_carlo_kl_matches_the_closed_form_on_gaussians():
 def _guided(**cvae_settings):
     from agents.cvae.config import CVAEConfig
 
-    cvae = CVAEConfig(enabled=True, hidden_sizes=(8,), kl_weight=0.5, kl_samples=4, **cvae_settings)
+    cvae = CVAEConfig(
+        enabled=True,
+        hidden_sizes=(8,),
+        kl_weight=0.5,
+        kl_samples=2,
+        iwae_samples=2,
+        **cvae_settings,
+    )
     parts = learning.make_parts(dataclasses.replace(TINY, cvae=cvae), SPEC)
     state = learning.init(parts, jax.random.PRNGKey(0))
     batch = _transitions(np.random.default_rng(1))

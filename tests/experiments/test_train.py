@@ -42,7 +42,9 @@ def test_tiny_run_writes_its_outputs(tmp_path):
         parts = [record[f"time/{key}"] for key in TIME_KEYS]
         assert min(parts) >= 0 and record["time/physics"] > 0 and record["time/learner"] > 0
     epoch_2 = records[2]["wall_clock"] - records[1]["wall_clock"]
-    assert sum(records[2][f"time/{key}"] for key in TIME_KEYS if key != "checkpoint") <= epoch_2
+    measured = sum(records[2][f"time/{key}"] for key in TIME_KEYS if key != "checkpoint")
+    # The parts account for the epoch's wall-clock within 5 % (its checkpoint is the next's).
+    assert 0.95 * epoch_2 <= measured <= epoch_2
     assert (run / "checkpoints" / "latest.npz").exists()
     assert (run / "checkpoints" / "best.npz").exists()
     assert (run / "success_rate.png").stat().st_size > 1000

@@ -165,6 +165,7 @@ def load_policy_into(state, path: pathlib.Path, learner) -> object:
         raise ValueError(
             f"--init-from {path}: trained by --learner {source}, this run is {learner.name}"
         )
+    check_same_sizes(saved, payload.get("config"), learner.goal_spec, f"--init-from {path}")
     # Only the policy's parts: the source may have had a CVAE, or none, whatever this run has.
     fields = learner.policy_fields
     restored = {
@@ -174,6 +175,25 @@ def load_policy_into(state, path: pathlib.Path, learner) -> object:
         for field in fields
     }
     return state._replace(**restored)
+
+
+def check_same_sizes(saved, saved_config, goal_spec, what: str) -> None:
+    """A ValueError naming both tasks and their sizes when a saved policy's observation or
+    goal size (from its normaliser statistics) differs from this run's task: networks carry
+    over only between tasks of the same sizes (no feature transform maps one onto the other)."""
+    tree = saved.as_dict()
+    sizes = []
+    for name in ("observation_stats", "goal_stats"):
+        total = tree.get(f".{name}.total")
+        sizes.append(None if total is None else int(np.shape(total)[-1]))
+    here = (goal_spec.observation_dim, goal_spec.goal_dim)
+    if None not in sizes and tuple(sizes) != here:
+        task = saved_config.get("task", "?") if isinstance(saved_config, dict) else "?"
+        raise ValueError(
+            f"{what}: trained on {task} (observation {sizes[0]}, goal {sizes[1]}), this run's "
+            f"task has observation {here[0]}, goal {here[1]}; no feature transform maps one "
+            "onto the other"
+        )
 
 
 def _random_state(saved, what: str):

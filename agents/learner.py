@@ -28,6 +28,8 @@ import jax
 import jax.numpy as jnp
 
 from agents import normalization
+from agents.cvae import data as cvae_data
+from agents.cvae import guidance
 from agents.ddpg_her import her
 from agents.types import Episodes
 
@@ -86,7 +88,6 @@ def bind(
     init,
     behaviour_action,
     evaluation_action,
-    policy,
     sgd_step,
     target_update,
 ) -> Learner:
@@ -100,7 +101,7 @@ def bind(
         behaviour_action=bound(behaviour_action, parts),
         evaluation_action=bound(evaluation_action, parts),
         cvae_action=bound(cvae_action, parts),
-        policy=bound(policy, parts),
+        policy=bound(evaluation_action, parts),
         preprocess=bound(preprocess, parts),
         cvae_condition=bound(cvae_condition, parts),
         sgd_step=bound(sgd_step, parts),
@@ -272,8 +273,6 @@ class Guidance(NamedTuple):
 def guidance_inputs(parts, state, inputs, batch, key, q_filter_values) -> Guidance:
     """The `Guidance` of one SGD step; `q_filter_values(parts, state, inputs, condition, key)`
     is the learner's own rating of the CVAE's and the actor's actions."""
-    from agents.cvae import guidance
-
     cvae_config = parts.config.cvae
     rows = slice(None, cvae_config.batch_size)
     condition = jax.lax.stop_gradient(
@@ -295,7 +294,6 @@ def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept)
     """After the actor's and critic's step: one CVAE step on its rows (with their data
     weights) and alpha's tuning. Returns `(state, metrics)`."""
     from agents.cvae import data as cvae_data
-    from agents.cvae import guidance
 
     metrics = {}
     if parts.cvae is not None:
@@ -321,8 +319,6 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
     Returns:
         `(state, metrics averaged over the cycle)`.
     """
-    from agents.cvae import data as cvae_data
-
     config, goal_spec = parts.config, parts.goal_spec
 
     def body(carry, _):

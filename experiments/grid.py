@@ -185,7 +185,7 @@ def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
         for job in jobs:
             refs[job.key] = remote.remote(job.run, *[refs[key] for key in job.after])
             keys[refs[job.key]] = job.key
-        results, failed = {}, []
+        results, failed, failed_keys = {}, [], set()
         pending = list(refs.values())
         begin = time.perf_counter()
         while pending:
@@ -196,8 +196,9 @@ def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
                 verdict = "done"
             except Exception as error:  # a run that failed after its retries
                 failed.append(f"{key}: {type(error).__name__}")
+                failed_keys.add(key)
                 verdict = "FAILED"
-            finished = set(results) | {line.split(":")[0] for line in failed}
+            finished = set(results) | failed_keys
             running = sum(
                 1
                 for job in jobs

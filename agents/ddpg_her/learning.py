@@ -115,10 +115,6 @@ def make_parts(config: DDPGConfig, goal_spec: GoalSpec) -> Parts:
     )
 
 
-# The deterministic policy mu(s, g): `(parts, PolicyParams, observation, goal) -> [B, A]`.
-policy = acting.deterministic_action
-
-
 def init(parts: Parts, key) -> TrainingState:
     """A fresh TrainingState."""
     goal_spec, networks = parts.goal_spec, parts.networks
@@ -319,7 +315,6 @@ def make_learner(config, goal_spec: GoalSpec) -> Learner:
         init=init,
         behaviour_action=acting.behaviour_action,
         evaluation_action=acting.evaluation_action,
-        policy=policy,
         sgd_step=sgd_step,
         target_update=target_update,
     )

@@ -21,7 +21,7 @@ from agents import normalization
 from agents.cvae import losses as cvae_losses
 from agents.cvae.learning import CVAE, CVAEState, make_cvae
 from agents.ddpg_her.replay import ReplayState
-from agents.learner import Learner, PolicyParams, policy_params, preprocess
+from agents.learner import Learner, policy_params, preprocess
 from agents.sac_her import acting, losses
 from agents.sac_her.networks import Networks, make_networks, policy_distribution
 from agents.types import Transitions
@@ -188,20 +188,22 @@ def actor_loss(
     config = parts.config
     rows = slice(None, config.cvae.batch_size)
     action_key, kl_key = jax.random.split(key)
-    policy = distribution(parts, actor_params, inputs)
+    # One forward pass of the actor serves the loss, the KL rows and the saturation metric.
+    mean, log_std = parts.networks.actor_apply(actor_params, inputs)
+    policy = policy_distribution(mean, log_std, config.max_u)
     action, log_prob = policy.sample_and_log_prob(seed=action_key)
     q = parts.networks.critic_apply(state.critic_params, inputs, action)
     loss = losses.actor_loss(q, log_prob, temperature)
     kl, kept = jnp.zeros(()), jnp.ones(())
     if parts.use_kl:
-        row_policy = distribution(parts, actor_params, inputs[rows])
+        row_policy = policy_distribution(mean[rows], log_std[rows], config.max_u)
         per_state = policy_kl(parts, state.cvae_state.params, row_policy, condition, kl_key)
         kl = jnp.mean(per_state)
         term = kl
         if q_filter is not None:
             term, kept = cvae_losses.q_filtered_mean(per_state, *q_filter)
         loss = loss + alpha * term
-    saturated = jnp.mean(jnp.abs(mode(parts, actor_params, inputs)) > SATURATED * config.max_u, 0)
+    saturated = jnp.mean(jnp.abs(jnp.tanh(mean)) > SATURATED, axis=0)
     return loss, (jnp.mean(jnp.min(q, axis=0)), jnp.mean(log_prob), kl, kept, saturated)
 
 
@@ -293,11 +295,6 @@ def train_cycle(parts: Parts, state: TrainingState, replay: ReplayState):
     return common.train_cycle(parts, sgd_step, target_update, state, replay)
 
 
-def policy(parts: Parts, params: PolicyParams, observation, goal):
-    """The deterministic policy max_u * tanh(mean(s, g)): `[B, A]`."""
-    return acting.evaluation_action(parts, params, observation, goal)
-
-
 # Fields of the state that `--init-from` copies.
 POLICY_FIELDS = (
     "actor_params",
@@ -319,7 +316,6 @@ def make_learner(config, goal_spec: GoalSpec) -> Learner:
         init=init,
         behaviour_action=acting.behaviour_action,
         evaluation_action=acting.evaluation_action,
-        policy=policy,
         sgd_step=sgd_step,
         target_update=target_update,
     )

@@ -49,24 +49,17 @@ class SB3Config:
 
 
 # rl-baselines3-zoo, hyperparams/{sac,tqc}.yml, FetchReach (the values, not the files).
+_SAC_ZOO = dict(
+    buffer_size=1_000_000,
+    batch_size=256,
+    gamma=0.95,
+    learning_rate=1e-3,
+    learning_starts=1000,
+    ent_coef="auto",
+)
 ZOO = {
-    "sac": dict(
-        buffer_size=1_000_000,
-        batch_size=256,
-        gamma=0.95,
-        learning_rate=1e-3,
-        learning_starts=1000,
-        ent_coef="auto",
-    ),
-    "tqc": dict(
-        buffer_size=1_000_000,
-        batch_size=256,
-        gamma=0.95,
-        learning_rate=1e-3,
-        learning_starts=1000,
-        ent_coef="auto",
-        policy_kwargs=dict(net_arch=[64, 64], n_critics=1),
-    ),
+    "sac": _SAC_ZOO,
+    "tqc": {**_SAC_ZOO, "policy_kwargs": dict(net_arch=[64, 64], n_critics=1)},
 }
 
 
@@ -118,7 +111,7 @@ def main(config: SB3Config) -> dict:
     model = _model(config, env)
     io.open_run_dir(run_dir, start)
     settings = {**dataclasses.asdict(config), "run_root": str(config.run_root)}
-    settings["sb3"] = {k: v for k, v in ZOO[config.algorithm].items()}
+    settings["sb3"] = dict(ZOO[config.algorithm])
     io.write_text_atomic(run_dir / "config.json", json.dumps(settings, indent=2))
     log = io.MetricsLog(run_dir / "metrics.jsonl")
     log.truncate([])

@@ -10,6 +10,8 @@ from collections.abc import Callable
 
 import tyro
 
+from experiments import presets
+
 # The errors of bad input; anything else is a bug and keeps its traceback.
 USER_ERRORS = (ValueError, FileNotFoundError, FileExistsError, RuntimeError, OSError, KeyError)
 
@@ -31,7 +33,7 @@ def run(main: Callable, config_type=None, argv: list[str] | None = None):
             if argv:
                 tyro.cli(lambda: None, args=argv)  # rejects unknown flags, serves --help
             return main()
-        return main(tyro.cli(config_type, args=argv))
+        return main(tyro.cli(config_type, args=argv, default=_preset_default(config_type, argv)))
     except KeyboardInterrupt:
         if debug:
             raise
@@ -43,3 +45,12 @@ def run(main: Callable, config_type=None, argv: list[str] | None = None):
         message = " ".join(str(error).split()) or type(error).__name__
         print(f"error: {message} (--debug shows the traceback)", file=sys.stderr)
         raise SystemExit(2) from None
+
+
+def _preset_default(config_type, argv: list[str]):
+    """The defaults `--preset NAME` gives `config_type` (None without the flag, or for a config
+    without a `preset` setting, where tyro refuses the flag)."""
+    name = presets.preset_in(argv)
+    if name is None or "preset" not in getattr(config_type, "__dataclass_fields__", {}):
+        return None
+    return presets.apply(config_type(), name)

@@ -8,6 +8,7 @@ from typing import Literal
 
 from agents.ddpg_her.config import DDPGConfig
 from agents.learner import LEARNERS
+from experiments import presets
 
 # Published schedule: epochs of 50 cycles, 10 for FetchReach (baselines DEFAULT_ENV_PARAMS).
 DEFAULT_CYCLES = {"fetch_reach": 10}
@@ -23,6 +24,7 @@ RESUME_MAY_CHANGE = (
     "num_threads",
     "overwrite",
     "resume",
+    "preset",
     "run_root",
     "experiment",
     "init_from",
@@ -36,6 +38,7 @@ class TrainConfig:
 
     task: str = "fetch_reach"
     """Registered task name (see tasks.ALL)."""
+    preset: presets.PresetName = None
     learner: Literal["ddpg", "sac"] = "ddpg"
     """The learner: DDPG + HER (as published) or SAC + HER (agents/sac_her/README.md)."""
     seed: int = 0
@@ -140,6 +143,8 @@ class TrainConfig:
         for name, value in _floats(to_dict(self)):
             if not math.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value}")
+        if self.preset is not None:
+            presets.get(self.preset)  # raises, listing the known ones
         if self.learner not in LEARNERS:
             raise ValueError(f"unknown learner {self.learner!r}; known: {', '.join(LEARNERS)}")
         self.agent.validate_for(self.learner)

@@ -16,8 +16,7 @@ from typing import Literal
 
 import tasks
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
-from experiments import cli, grid, io, plot, summarize
+from experiments import cli, grid, io, plot, presets, summarize
 from experiments.config import TrainConfig
 
 Variant = Literal["vanilla", "variance", "kl", "both"]
@@ -29,6 +28,7 @@ class CVAEStudyConfig(grid.RayOptions):
 
     task: str = "fetch_push"
     """Task to train."""
+    preset: presets.PresetName = "published"
     seeds: tuple[int, ...] = (0, 1, 2)
     """Seeds of every variant."""
     variants: tuple[Variant, ...] = ("vanilla", "variance", "kl", "both")
@@ -39,6 +39,8 @@ class CVAEStudyConfig(grid.RayOptions):
     """Episodes per cycle."""
     batch_size: int = 1024
     """SGD batch size."""
+    n_batches: int = 40
+    """SGD steps per cycle."""
     hidden_sizes: tuple[int, ...] = (256, 256, 256)
     """Hidden widths of the actor and critic; other than the default, the runs are named
     `..._h<W1>x<W2>...`."""
@@ -128,15 +130,12 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         learner=study.learner,
         run_root=study.run_root,
         epochs=study.epochs,
-        cycles_per_epoch=study.cycles_per_epoch,
-        num_envs=study.num_envs,
         reward_type=study.reward_type,
-        eval_episodes=study.eval_episodes,
         stop_at_success=study.stop_at_success,
         goal_offset=study.goal_offset,
         goal_range=study.goal_range,
         video=False,
-        agent=DDPGConfig(batch_size=study.batch_size, hidden_sizes=study.hidden_sizes, cvae=cvae),
+        **presets.train_settings(study, cvae=cvae),
     )
 
 

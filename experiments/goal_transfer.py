@@ -33,7 +33,7 @@ import numpy as np
 
 from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import cli, grid, io, summarize
+from experiments import cli, grid, io, presets, summarize
 from experiments.config import TrainConfig, env_kwargs
 
 Condition = Literal["scratch", "best_earlier", "cvae", "both", "no_her"]
@@ -44,9 +44,23 @@ CONDITIONS: tuple[str, ...] = ("scratch", "best_earlier", "cvae", "both", "no_he
 # an evaluation every 200 steps tells the conditions apart (10-cycle epochs did not).
 SCHEDULES = {
     "fetch_reach": dict(
-        epochs=15, cycles_per_epoch=2, num_envs=2, batch_size=256, eval_episodes=20
+        epochs=15,
+        cycles_per_epoch=2,
+        num_envs=2,
+        batch_size=256,
+        n_batches=40,
+        hidden_sizes=(256, 256, 256),
+        eval_episodes=20,
     ),
-    "default": dict(epochs=12, cycles_per_epoch=50, num_envs=38, batch_size=1024, eval_episodes=50),
+    "default": dict(
+        epochs=12,
+        cycles_per_epoch=50,
+        num_envs=38,
+        batch_size=1024,
+        n_batches=40,
+        hidden_sizes=(256, 256, 256),
+        eval_episodes=50,
+    ),
 }
 THRESHOLDS = {"fetch_reach": (0.9, 1.0), "default": (0.5, 0.9)}
 STANDARD_EVAL = "standard_eval.json"
@@ -58,6 +72,7 @@ class GoalTransferConfig(grid.RayOptions):
 
     task: str = "fetch_reach"
     """fetch_reach, fetch_push or fetch_pick_and_place."""
+    preset: presets.PresetName = None
     seeds: tuple[int, ...] = (0, 1, 2)
     """Seeds; each is one chain per condition."""
     settings: tuple[str, ...] | None = None
@@ -72,6 +87,10 @@ class GoalTransferConfig(grid.RayOptions):
     """Episodes per cycle."""
     batch_size: int | None = None
     """SGD batch size."""
+    n_batches: int | None = None
+    """SGD steps per cycle."""
+    hidden_sizes: tuple[int, ...] | None = None
+    """Hidden widths of the actor and the critic."""
     eval_episodes: int | None = None
     """Evaluation episodes per epoch (and of the standard-distribution evaluation x 5)."""
     stop_at_success: float | None = None
@@ -158,6 +177,8 @@ def run_config(
     )
     agent = DDPGConfig(
         batch_size=schedule["batch_size"],
+        n_batches=schedule["n_batches"],
+        hidden_sizes=tuple(schedule["hidden_sizes"]),
         replay_strategy="none" if condition == "no_her" else "future",
         cvae=cvae,
     )

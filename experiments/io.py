@@ -218,8 +218,17 @@ def reached_stop(record: dict, stop_at_success: float | None) -> bool:
     return stop_at_success is not None and record.get("eval/success_rate", -1.0) >= stop_at_success
 
 
+def budget_spent(record: dict, config) -> bool:
+    """Whether a run (a TrainConfig) stops after the epoch of `record`: its stop_at_success,
+    max_env_steps or max_minutes is reached."""
+    steps = config.max_env_steps is not None and record["env_steps"] >= config.max_env_steps
+    minutes = config.max_minutes is not None and record["wall_clock"] >= 60 * config.max_minutes
+    return steps or minutes or reached_stop(record, config.stop_at_success)
+
+
 def run_finished(config) -> bool:
-    """Whether a run (a TrainConfig) has logged its last epoch or reached its stop_at_success."""
+    """Whether a run (a TrainConfig) has logged its last epoch or stopped at its budget
+    (`budget_spent`)."""
     try:
         records = read_metrics(config.run_dir)
     except FileNotFoundError:
@@ -227,4 +236,4 @@ def run_finished(config) -> bool:
     if not records:
         return False
     last = records[-1]
-    return reached_stop(last, config.stop_at_success) or last["epoch"] + 1 >= config.epochs
+    return budget_spent(last, config) or last["epoch"] + 1 >= config.epochs

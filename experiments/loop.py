@@ -15,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
+from agents import carry
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.learner import PolicyParams, make_learner, policy_params
@@ -153,9 +154,11 @@ def _restore_replay(empty: replay_lib.ReplayState, saved: dict) -> replay_lib.Re
     )
 
 
-def load_policy_into(state, path: pathlib.Path, learner) -> object:
+def load_policy_into(state, path: pathlib.Path, learner, task: str | None = None) -> object:
     """Copies the networks, targets and normaliser of a saved run (`learner.policy_fields`)
-    into `state`; the saved run must have been trained by the same learner."""
+    into `state`; the saved run must have been trained by the same learner. A run of another
+    task with other parts (`GoalSpec.observation_fields`) is carried through their feature map
+    (`agents.carry`); `task` names this run's task in messages."""
     payload = io.load_checkpoint(io.resolve_checkpoint(path))
     saved = payload["state"]
     if not isinstance(saved, io.SavedTree):
@@ -165,35 +168,63 @@ def load_policy_into(state, path: pathlib.Path, learner) -> object:
         raise ValueError(
             f"--init-from {path}: trained by --learner {source}, this run is {learner.name}"
         )
-    check_same_sizes(saved, payload.get("config"), learner.goal_spec, f"--init-from {path}")
+    sizes = _saved_sizes(saved)
+    fmap = source_feature_map(
+        payload.get("config"), sizes, learner.goal_spec, task, f"--init-from {path}"
+    )
     # Only the policy's parts: the source may have had a CVAE, or none, whatever this run has.
-    fields = learner.policy_fields
-    restored = {
-        field: io.restore_like(
-            getattr(state, field), saved.subtree(f".{field}"), f"{field} of {path}"
-        )
-        for field in fields
-    }
+    restored = {}
+    for field in learner.policy_fields:
+        part = saved.subtree(f".{field}")
+        if fmap is not None and field in ("observation_stats", "goal_stats"):
+            part = carry.carry_stats(part, getattr(fmap, field.split("_")[0]))
+        elif fmap is not None:
+            part = carry.carry_params(part, fmap.condition_rows(), sum(fmap.source_dims))
+        restored[field] = io.restore_like(getattr(state, field), part, f"{field} of {path}")
     return state._replace(**restored)
 
 
-def check_same_sizes(saved, saved_config, goal_spec, what: str) -> None:
-    """A ValueError naming both tasks and their sizes when a saved policy's observation or
-    goal size (from its normaliser statistics) differs from this run's task: networks carry
-    over only between tasks of the same sizes (no feature transform maps one onto the other)."""
+def _saved_sizes(saved) -> tuple[int | None, int | None]:
+    """(observation, goal) sizes of a saved training state, from its normaliser statistics."""
     tree = saved.as_dict()
     sizes = []
     for name in ("observation_stats", "goal_stats"):
         total = tree.get(f".{name}.total")
         sizes.append(None if total is None else int(np.shape(total)[-1]))
+    return tuple(sizes)
+
+
+def source_feature_map(saved_config, sizes, goal_spec, task: str | None, what: str):
+    """How a saved network's inputs map onto this run's task: None when they are the same
+    (same task, or same sizes and parts), else the `FeatureMap` of the two tasks.
+
+    Raises:
+        ValueError: naming both tasks and their sizes, when no feature transform maps one
+            onto the other.
+    """
+    from tasks.adapter import feature_map
+
     here = (goal_spec.observation_dim, goal_spec.goal_dim)
-    if None not in sizes and tuple(sizes) != here:
-        task = saved_config.get("task", "?") if isinstance(saved_config, dict) else "?"
+    config = saved_config if isinstance(saved_config, dict) else {}
+    source_task = config.get("task")
+    if None in sizes or (tuple(sizes) == here and source_task in (None, task)):
+        return None
+    if source_task is None:
         raise ValueError(
-            f"{what}: trained on {task} (observation {sizes[0]}, goal {sizes[1]}), this run's "
-            f"task has observation {here[0]}, goal {here[1]}; no feature transform maps one "
-            "onto the other"
+            f"{what}: trained on a task of observation {sizes[0]}, goal {sizes[1]} that it does "
+            f"not name; this run's task has observation {here[0]}, goal {here[1]}"
         )
+    import tasks
+
+    source_spec = tasks.load(source_task, **env_kwargs(config)).task.goal_spec
+    try:
+        fmap = feature_map(source_spec, goal_spec, source_task, task or "this run's task")
+    except ValueError as error:
+        raise ValueError(f"{what}: {error}") from None
+    if fmap.identity:
+        return None
+    print(f"{what}: carried through the feature map {fmap.describe()}", flush=True)
+    return fmap
 
 
 def _random_state(saved, what: str):
@@ -280,9 +311,9 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             kept_records += [r for r in before if r.get("epoch", -1) == payload["epoch"]]
     else:
         if config.init_from is not None:
-            state = load_policy_into(state, config.init_from, agent.learner)
+            state = load_policy_into(state, config.init_from, agent.learner, config.task)
         if config.agent.cvae.init_from:
-            state = load_cvae_into(state, agent, config.agent.cvae.init_from)
+            state = load_cvae_into(state, agent, config.agent.cvae.init_from, config.task)
 
     # Everything checked: only now is the directory touched.
     if start == "replace":
@@ -386,10 +417,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
             steps=env_steps,
             sps=f"{record['time/env_steps_per_second']:.0f}",
         )
-        done_steps = config.max_env_steps is not None and env_steps >= config.max_env_steps
-        done_success = io.reached_stop(record, config.stop_at_success)
-        done_time = config.max_minutes is not None and elapsed >= 60 * config.max_minutes
-        if done_steps or done_success or done_time:
+        if io.budget_spent(record, config):
             break
     bar.close()
 
@@ -427,11 +455,12 @@ def _time_line(epoch: int, record: dict) -> str:
     return f"epoch {epoch}: " + ", ".join(parts)
 
 
-def load_cvae_into(state, agent: Agent, path):
+def load_cvae_into(state, agent: Agent, path, task: str | None = None):
     """Replaces the run's CVAE with one saved by another run (`cvae.npz` or its run dir).
 
     The CVAE keeps the normaliser statistics of the run that trained it: its conditions are
-    built with them (the new run's own statistics start afresh and describe other data).
+    built with them (the new run's own statistics start afresh and describe other data). A CVAE
+    of another task with other parts is carried through their feature map (`agents.carry`).
     """
     from agents.cvae.learning import load_cvae
 
@@ -440,7 +469,15 @@ def load_cvae_into(state, agent: Agent, path):
     path = pathlib.Path(path)
     if path.is_dir():
         path = path / "checkpoints" / io.CVAE
-    cvae_state, normalizer = load_cvae(path, agent.learner.cvae)
+    what = f"agent.cvae.init_from {path}"
+
+    def feature_map_of(normalizer):
+        sizes = tuple(int(np.shape(normalizer.as_dict()[f"[{i}].total"])[-1]) for i in range(2))
+        config_path = path.parent.parent / "config.json"
+        saved_config = json.loads(config_path.read_text()) if config_path.exists() else None
+        return source_feature_map(saved_config, sizes, agent.learner.goal_spec, task, what)
+
+    cvae_state, normalizer = load_cvae(path, agent.learner.cvae, feature_map_of)
     if normalizer is None:
         raise ValueError(f"CVAE {path} was saved without its normaliser statistics")
     stats = io.restore_like(state.cvae_stats, normalizer, f"normaliser statistics of {path}")

@@ -1,4 +1,5 @@
-"""GoalEnv: a dm_env view of a task with goal-conditioned observations and its GoalSpec."""
+"""GoalEnv: a dm_env view of a task with goal-conditioned observations and its GoalSpec, and
+the task feature transforms between tasks (`tasks.common.features`, re-exported here)."""
 
 from typing import NamedTuple
 
@@ -8,6 +9,13 @@ from dm_env import specs
 
 from tasks.base import GoalTask
 from tasks.common import kernels
+from tasks.common.features import (  # noqa: F401  (the feature transforms of every task)
+    FeatureMap,
+    feature_map,
+    from_shared,
+    shared_space,
+    to_shared,
+)
 from tasks.common.goals import GoalSpec
 
 

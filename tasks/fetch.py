@@ -221,6 +221,10 @@ class FetchTask(GoalTask):
             episode_length=self.episode_length,
             reward_fn=reward_fn,
             success_fn=success_fn,
+            observation_fields=(
+                kernels.FETCH_OBJECT_FIELDS if has_object else kernels.FETCH_REACH_FIELDS
+            ),
+            goal_fields=(("object_target", 3),) if has_object else (("grip_target", 3),),
         )
         self._layout = None
 

@@ -317,7 +317,14 @@ class HandManipulateTask(_HandTaskBase):
             reward_type,
         )
         self._goal_spec = GoalSpec(
-            61 + self.touch_dim, 7, ACTION_DIM, self.episode_length, reward_fn, success_fn
+            61 + self.touch_dim,
+            7,
+            ACTION_DIM,
+            self.episode_length,
+            reward_fn,
+            success_fn,
+            kernels.HAND_MANIPULATE_FIELDS + kernels.touch_fields(self._touch, self.touch_dim),
+            (("object_target_pose", 7),),
         )
 
     @property
@@ -419,7 +426,14 @@ class HandReachTask(_HandTaskBase):
             self._marker_frames.append(frame)
         reward_fn, success_fn = position_goal_fns(distance_threshold, reward_type)
         self._goal_spec = GoalSpec(
-            63 + self.touch_dim, 15, ACTION_DIM, self.episode_length, reward_fn, success_fn
+            63 + self.touch_dim,
+            15,
+            ACTION_DIM,
+            self.episode_length,
+            reward_fn,
+            success_fn,
+            kernels.HAND_REACH_FIELDS + kernels.touch_fields(self._touch, self.touch_dim),
+            (("fingertip_targets", 15),),
         )
         self._initial_tips = None
         self._palm = None

@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from agents import checkpoint
+from agents import carry, checkpoint
 from agents.cvae import losses
 from agents.cvae.config import CVAEConfig
 from agents.cvae.networks import make_cvae_networks
@@ -133,8 +133,13 @@ def save_cvae(path: pathlib.Path, state: CVAEState, cvae: CVAE, normalizer=None)
     return checkpoint.save(path, payload, kind="cvae")
 
 
-def load_cvae(path: pathlib.Path, cvae: CVAE) -> tuple[CVAEState, object]:
+def load_cvae(path: pathlib.Path, cvae: CVAE, feature_map_of=None) -> tuple[CVAEState, object]:
     """Reads a CVAE saved by `save_cvae` into the shapes of `cvae`.
+
+    Args:
+        feature_map_of: `(saved normaliser statistics) -> FeatureMap or None`: how the saved
+            CVAE's conditions map onto this run's (`tasks.common.features`); with a map, the
+            CVAE and its statistics are carried through it (`agents.carry`).
 
     Returns:
         The CVAE state and the saved normaliser statistics (a `SavedTree`, or None).
@@ -145,6 +150,22 @@ def load_cvae(path: pathlib.Path, cvae: CVAE) -> tuple[CVAEState, object]:
     payload = checkpoint.load(
         path, kind="cvae", required=("condition_dim", "action_dim", "state", "normalizer")
     )
+    fmap = None
+    if feature_map_of is not None and payload["normalizer"] is not None:
+        fmap = feature_map_of(payload["normalizer"])
+    if fmap is not None:
+        rows = fmap.condition_rows()
+        payload["state"] = carry.carry_params(payload["state"], rows, sum(fmap.source_dims))
+        normalizer = payload["normalizer"]
+        parts = [
+            carry.carry_stats(normalizer.subtree(f"[{i}]"), index)
+            for i, index in enumerate((fmap.observation, fmap.goal))
+        ]
+        payload["normalizer"] = checkpoint.SavedTree(
+            tuple(f"[{i}]{path}" for i, part in enumerate(parts) for path in part.paths),
+            tuple(leaf for part in parts for leaf in part.leaves),
+        )
+        payload["condition_dim"] = len(rows)
     sizes = (payload["condition_dim"], payload["action_dim"])
     if sizes != (cvae.condition_dim, cvae.action_dim):
         raise checkpoint.CheckpointError(

@@ -66,6 +66,13 @@ class GoalSpec:
         episode_length: number of steps in every episode.
         reward_fn: `(achieved_goal [..., G], desired_goal [..., G]) -> reward [...]` float32.
         success_fn: `(achieved_goal [..., G], desired_goal [..., G]) -> [...]` in {0., 1.}.
+        observation_fields: the observation's named parts in order, `((name, size), ...)`;
+            parts of the same name mean the same on every task (the shared feature space of
+            `tasks.adapter.feature_map`); empty when not declared.
+        goal_fields: the goal's named parts, likewise.
+
+    Raises:
+        ValueError: declared fields whose sizes do not add up to the dims.
     """
 
     observation_dim: int
@@ -74,6 +81,17 @@ class GoalSpec:
     episode_length: int
     reward_fn: Callable
     success_fn: Callable
+    observation_fields: tuple[tuple[str, int], ...] = ()
+    goal_fields: tuple[tuple[str, int], ...] = ()
+
+    def __post_init__(self):
+        for fields, dim, what in (
+            (self.observation_fields, self.observation_dim, "observation"),
+            (self.goal_fields, self.goal_dim, "goal"),
+        ):
+            names = [name for name, _ in fields]
+            if fields and (sum(size for _, size in fields) != dim or len(set(names)) < len(names)):
+                raise ValueError(f"{what} fields {fields} do not make up its {dim} distinct dims")
 
 
 def position_goal_fns(threshold: float, reward_type: str):

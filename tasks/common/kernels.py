@@ -134,6 +134,34 @@ def fetch_apply_action(data, layout: FetchLayout, action: np.ndarray) -> None:
         data.ctrl[..., fingers] = np.clip(finger_pos + action[..., 3:4], *FINGER_CTRL_RANGE)
 
 
+# The named parts of the observations below, in order (GoalSpec.observation_fields): a name
+# means the same quantity on every task that has it (tasks.adapter.feature_map).
+FETCH_REACH_FIELDS = (("grip_pos", 3), ("gripper_state", 2), ("grip_velp", 3), ("gripper_vel", 2))
+FETCH_OBJECT_FIELDS = (
+    ("grip_pos", 3),
+    ("object_pos", 3),
+    ("object_rel_pos", 3),
+    ("gripper_state", 2),
+    ("object_euler", 3),
+    ("object_velp_rel_grip", 3),
+    ("object_velr", 3),
+    ("grip_velp", 3),
+    ("gripper_vel", 2),
+)
+HAND_STATE_FIELDS = (("hand_qpos", 24), ("hand_qvel", 24))
+HAND_MANIPULATE_FIELDS = HAND_STATE_FIELDS + (
+    ("object_velp", 3),
+    ("object_velr_body", 3),
+    ("object_pose", 7),
+)
+HAND_REACH_FIELDS = HAND_STATE_FIELDS + (("fingertip_pos", 15),)
+
+
+def touch_fields(mode: str | None, count: int) -> tuple[tuple[str, int], ...]:
+    """The touch readings' part of a hand observation (none without sensors)."""
+    return () if mode is None or not count else ((f"touch_{mode}", count),)
+
+
 def fetch_observe(data, layout: FetchLayout):
     """Reads the observation, achieved goal and desired goal.
 

@@ -185,9 +185,10 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
         else:
             np.testing.assert_array_equal(value, fresh[path], err_msg=path)
     assert copied > 10  # weights, biases and statistics that differ from the fresh ones
-    # A policy of a task of other sizes does not fit: one line naming both tasks and sizes.
+    # A policy of a task of other sizes with no feature in common does not fit: one line
+    # naming both tasks and sizes.
     reach = _config(tmp_path / "hand", epochs=1, task="hand_reach", init_from=source.run_dir)
-    with pytest.raises(ValueError, match=r"trained on fetch_reach \(observation 10, goal 3\).*63"):
+    with pytest.raises(ValueError, match=r"fetch_reach \(observation 10, goal 3\).*63.*share no"):
         train(reach, progress=False)
     # A policy of the other learner does not fit: one line naming both.
     sac = _config(tmp_path / "sac", epochs=1, init_from=source.run_dir, learner="sac")

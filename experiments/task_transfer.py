@@ -1,0 +1,257 @@
+"""The cross-task transfer study: does what was learnt on one task help a similar one?
+
+    python -m experiments.task_transfer --source hand_block_rotate_z --target hand_egg_rotate
+    python -m experiments.task_transfer --source fetch_push --target fetch_pick_and_place \\
+        --source-run runs/fetch_push/task_transfer_source/seed_0
+
+The source task is learnt by vanilla HER with a CVAE beside it that learns from the actions
+that reached their goal and guides nothing (`<run-root>/<source>/task_transfer_source/
+seed_<n>/`, one per seed; or one given run for every seed, `--source-run`). The target is then
+learnt under four conditions: (a) `scratch`: random initialisation, vanilla HER; (b) `policy`:
+starting from the source's best policy (networks and normaliser); (c) `cvae`: random
+initialisation, guided by the source's CVAE, which keeps learning on the target; (d) `both`.
+Tasks of other sizes are carried through their feature map (`tasks.common.features`, the
+parts the source lacks start at zero weight); tasks that share no feature are one clear error.
+
+Every run is one `experiments.loop.train` call in `<run-root>/<target>/task_transfer/
+from_<source>/<condition>/seed_<n>/`, resumed or kept when it exists; the source runs and the
+conditions are a grid (`experiments.grid`: sequential, or on Ray with `--ray`), each condition
+after the source run it carries from. The report (`task_transfer.md` / `.csv`: steps and minutes
+to the thresholds per condition, median [min, max] over seeds; `task_transfer.png`: the curves;
+a video per condition of seed 0) is rebuilt from the runs' metrics alone (`--report-only`).
+"""
+
+import csv
+import dataclasses
+import functools
+import pathlib
+from typing import Literal
+
+import numpy as np
+
+from agents.cvae.config import CVAEConfig
+from experiments import cli, grid, io, plot, presets, summarize
+from experiments.config import TrainConfig
+
+Condition = Literal["scratch", "policy", "cvae", "both"]
+CONDITIONS: tuple[str, ...] = ("scratch", "policy", "cvae", "both")
+SOURCE = "task_transfer_source"
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class TaskTransferConfig(grid.RayOptions):
+    """The study's pair of tasks, its grid and the shared training settings."""
+
+    source: str = "hand_block_rotate_z"
+    """The task learnt first."""
+    target: str = "hand_egg_rotate"
+    """The task learnt with what the source gave."""
+    preset: presets.PresetName = "published"
+    learner: Literal["ddpg", "sac"] = "ddpg"
+    """The learner of every run; SAC's runs live in `task_transfer_sac/` and
+    `task_transfer_source_sac/`."""
+    seeds: tuple[int, ...] = (0, 1, 2)
+    """Seeds of the source runs and of every condition."""
+    conditions: tuple[Condition, ...] = tuple(CONDITIONS)  # type: ignore[assignment]
+    """Which of (a)-(d) to run."""
+    source_run: pathlib.Path | None = None
+    """One run of the source task (with a CVAE) to carry from for every seed; None: a source
+    run per seed, trained by the study."""
+    source_epochs: int = 12
+    """Epochs of each source run the study trains."""
+    epochs: int = 12
+    """Epochs of each target run."""
+    num_envs: int = 38
+    """Episodes per cycle."""
+    batch_size: int = 1024
+    """SGD batch size."""
+    n_batches: int = 40
+    """SGD steps per cycle."""
+    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    """Hidden widths of the actor and the critic."""
+    eval_episodes: int = 50
+    """Evaluation episodes per epoch."""
+    cycles_per_epoch: int | None = None
+    """Cycles per epoch (None: the task's published number)."""
+    stop_at_success: float | None = None
+    """Stop a run at this evaluation success (None: every run uses its whole budget)."""
+    guidance: Literal["kl", "variance", "both"] = "kl"
+    """The CVAE guidance of (c) and (d)."""
+    q_filter: bool = True
+    """Q-filter the KL of (c) and (d)."""
+    kl_weight: float = 0.05
+    """alpha of the KL guidance."""
+    kl_samples: int = 8
+    """Samples of the KL estimate."""
+    thresholds: tuple[float, float] = (0.5, 0.9)
+    """Evaluation success levels the table times (the hand tasks: lower ones)."""
+    run_root: pathlib.Path = pathlib.Path("runs")
+    """Root of the runs."""
+    report_only: bool = False
+    """Train nothing: rebuild the report from the runs that exist."""
+    video: bool = True
+    """Render a video per condition of the seed-0 run (needs its checkpoint)."""
+
+    @property
+    def suffix(self) -> str:
+        return "" if self.learner == "ddpg" else f"_{self.learner}"
+
+    @property
+    def study_dir(self) -> pathlib.Path:
+        return self.run_root / self.target / f"task_transfer{self.suffix}" / f"from_{self.source}"
+
+
+def _train_config(study: TaskTransferConfig, cvae: CVAEConfig, **settings) -> TrainConfig:
+    return TrainConfig(
+        run_root=study.run_root,
+        learner=study.learner,
+        stop_at_success=study.stop_at_success,
+        video=False,
+        **presets.train_settings(study, cvae=cvae),
+        **settings,
+    )
+
+
+def source_config(study: TaskTransferConfig, seed: int) -> TrainConfig:
+    """The source run of a seed: vanilla HER with a CVAE that learns and does not guide."""
+    return _train_config(
+        study,
+        CVAEConfig(enabled=True),
+        task=study.source,
+        seed=seed,
+        experiment=SOURCE + study.suffix,
+        epochs=study.source_epochs,
+    )
+
+
+def condition_config(study: TaskTransferConfig, condition: str, seed: int, source) -> TrainConfig:
+    """The TrainConfig of one condition of one seed, carrying from the `source` run."""
+    guided = condition in ("cvae", "both")
+    kl = guided and study.guidance in ("kl", "both")
+    cvae = CVAEConfig(
+        enabled=guided,
+        variance_exploration=guided and study.guidance in ("variance", "both"),
+        kl_weight=study.kl_weight if kl else 0.0,
+        kl_samples=study.kl_samples,
+        q_filter=kl and study.q_filter,
+        init_from=str(source) if guided else None,
+    )
+    return _train_config(
+        study,
+        cvae,
+        task=study.target,
+        seed=seed,
+        experiment=f"task_transfer{study.suffix}/from_{study.source}/{condition}",
+        epochs=study.epochs,
+        init_from=pathlib.Path(source) if condition in ("policy", "both") else None,
+    )
+
+
+def _source_run(study, seed: int, train_fn, dependencies=()) -> str:
+    del dependencies
+    return grid.train_run(grid.threads_for(study, source_config(study, seed)), train_fn)
+
+
+def _condition_run(study, condition: str, seed: int, train_fn, sources) -> str:
+    source = study.source_run
+    if source is None and condition != "scratch":
+        (source,) = sources
+    config = grid.threads_for(study, condition_config(study, condition, seed, source))
+    return grid.train_run(config, train_fn)
+
+
+def jobs(study: TaskTransferConfig, train_fn=None) -> list[grid.Job]:
+    """The grid: each seed's source run (unless `--source-run`), then its conditions."""
+    out = []
+    for seed in study.seeds:
+        after = ()
+        if study.source_run is None and any(c != "scratch" for c in study.conditions):
+            key = str(source_config(study, seed).run_dir)
+            out.append(grid.Job(key, functools.partial(_source_run, study, seed, train_fn)))
+            after = (key,)
+        for condition in study.conditions:
+            key = str(study.study_dir / condition / f"seed_{seed}")
+            run = functools.partial(_condition_run, study, condition, seed, train_fn)
+            out.append(grid.Job(key, run, after if condition != "scratch" else ()))
+    return out
+
+
+def _check(study: TaskTransferConfig) -> None:
+    import tasks
+
+    for name in (study.source, study.target):
+        if name not in tasks.ALL:
+            tasks.make_task(name)  # raises, naming close matches
+    if study.source == study.target:
+        raise ValueError(f"source and target are the same task ({study.source})")
+    if study.source_run is not None:
+        if not (study.source_run / "checkpoints" / io.CVAE).exists():
+            raise FileNotFoundError(f"--source-run {study.source_run} has no saved CVAE")
+
+
+def main(study: TaskTransferConfig, train_fn=None) -> str:
+    _check(study)
+    if not study.report_only:
+        grid.run_jobs(jobs(study, train_fn), study)
+    return report(study)
+
+
+def report(study: TaskTransferConfig) -> str:
+    """Writes the table (Markdown, CSV), the curves and the videos from the runs' metrics."""
+    out = study.study_dir
+    folders, rows = [], []
+    sources = study.run_root / study.source / (SOURCE + study.suffix)
+    if study.source_run is None and any(sources.glob("seed_*/metrics.jsonl")):
+        try:
+            row = summarize.summarize(sources, study.thresholds, skip_unevaluated=True)
+            rows.append({**row, "path": f"source: {study.source}"})
+        except ValueError:
+            pass
+    for condition in study.conditions:
+        folder = out / condition
+        if not any(folder.glob("seed_*/metrics.jsonl")):
+            continue
+        try:
+            row = summarize.summarize(folder, study.thresholds, skip_unevaluated=True)
+        except ValueError:  # no seed evaluated yet
+            continue
+        rows.append({**row, "path": f"{study.target}: {condition}"})
+        folders.append((condition, folder))
+    if not folders:
+        raise FileNotFoundError(f"no runs of this study under {out}")
+    table = summarize.markdown(rows, study.thresholds)
+    io.write_text_atomic(out / "task_transfer.md", table + "\n")
+    with open(out / "task_transfer.csv", "w", newline="") as file:
+        writer = csv.writer(file)
+        writer.writerow(
+            ["run", "seeds", "best_median", "final_median"]
+            + [f"{k}_{t}" for t in study.thresholds for k in ("steps_median", "missed")]
+        )
+        for row in rows:
+            cells = [row["path"], row["seeds"], np.median(row["best"]), np.median(row["final"])]
+            for t in study.thresholds:
+                steps = row[f"steps_to_{t}"]
+                cells += [np.median(steps) if steps else "", row[f"missed_{t}"]]
+            writer.writerow(cells)
+    plot.plot_runs(
+        [folder for _, folder in folders],
+        out / "task_transfer.png",
+        [condition for condition, _ in folders],
+        title=f"{study.source} -> {study.target}",
+    )
+    if study.video:
+        from experiments import evaluate
+
+        for condition, folder in folders:
+            video = out / f"{condition}.mp4"
+            best = folder / "seed_0" / "checkpoints" / io.BEST
+            if not video.exists() and best.exists():
+                evaluate.main(
+                    evaluate.EvaluateConfig(path=best, episodes=2, video=video, video_episodes=2)
+                )
+    print(table)
+    return table
+
+
+if __name__ == "__main__":
+    cli.run(main, TaskTransferConfig)

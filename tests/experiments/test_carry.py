@@ -1,0 +1,120 @@
+"""Carrying a policy and a CVAE between tasks of other sizes through their feature map."""
+
+import dataclasses
+
+import jax
+import numpy as np
+import pytest
+
+import tasks
+from agents.cvae.config import CVAEConfig
+from agents.normalization import mean_std
+from experiments import io
+from experiments.loop import Agent, load_cvae_into, load_policy_into, train
+from tests.helpers import TINY_AGENT, tiny_config
+
+GUIDED = dataclasses.replace(TINY_AGENT, cvae=CVAEConfig(enabled=True, hidden_sizes=(16, 16)))
+
+
+@pytest.mark.parametrize("learner", ["ddpg", "sac"])
+def test_a_reach_policy_and_cvae_carried_to_push_act_as_on_reach(tmp_path, learner):
+    source = tiny_config(tmp_path / "source", epochs=1, learner=learner, agent=GUIDED)
+    train(source, progress=False)
+    reach = tasks.load("fetch_reach").task.goal_spec
+    push = tasks.load("fetch_push").task.goal_spec
+    carried = dataclasses.replace(GUIDED.cvae, init_from=str(source.run_dir))
+    source_agent = Agent(GUIDED, reach, learner)
+    agent = Agent(dataclasses.replace(GUIDED, cvae=carried), push, learner)
+    saved = io.load_checkpoint(source.run_dir / "checkpoints" / io.BEST)["state"]
+    source_state = io.restore_like(
+        source_agent.learner.init(jax.random.PRNGKey(0)), saved, "source"
+    )
+    state = agent.learner.init(jax.random.PRNGKey(1))
+    state = load_policy_into(state, source.run_dir, agent.learner, "fetch_push")
+    state = load_cvae_into(state, agent, source.run_dir, "fetch_push")
+    # A push observation whose reach parts are a reach observation: the carried policy and
+    # CVAE act on it as the source did on the reach observation (the object's parts enter
+    # through zero weights until the target trains them).
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(5, 25)).astype(np.float32)
+    goal = rng.normal(size=(5, 3)).astype(np.float32) * 0.1
+    # fetch_reach: grip_pos, gripper_state, grip_velp, gripper_vel, at their push places.
+    reach_obs = np.concatenate([obs[:, 0:3], obs[:, 9:11], obs[:, 20:23], obs[:, 23:25]], -1)
+    # The goals differ in meaning (the grip's target, the object's): the reach goal's rows are
+    # dropped, as if the source saw its goal's mean (normalised to 0).
+    mean, _ = mean_std(source_state.goal_stats, GUIDED.norm_eps)
+    reach_goal = np.broadcast_to(np.asarray(mean), goal.shape)
+    key = jax.random.PRNGKey(2)
+    for policy in ("evaluation_action", "cvae_action"):
+        here = getattr(agent.learner, policy)(agent.learner.policy_params(state), obs, goal, key)
+        there = getattr(source_agent.learner, policy)(
+            source_agent.learner.policy_params(source_state), reach_obs, reach_goal, key
+        )
+        np.testing.assert_allclose(np.asarray(here), np.asarray(there), atol=1e-5, err_msg=policy)
+    # And the carried run trains on push.
+    target = tiny_config(
+        tmp_path / "target",
+        epochs=1,
+        task="fetch_push",
+        learner=learner,
+        init_from=source.run_dir,
+        agent=dataclasses.replace(GUIDED, cvae=carried),
+    )
+    summary = train(target, progress=False)
+    assert summary["env_steps"] == 200
+
+
+def test_tasks_that_share_no_feature_are_one_clear_error(tmp_path):
+    source = tiny_config(tmp_path / "source", epochs=1, task="hand_reach")
+    train(source, progress=False)
+    target = tiny_config(tmp_path / "target", epochs=1, init_from=source.run_dir)
+    with pytest.raises(ValueError, match=r"hand_reach \(observation 63, goal 15\).*fetch_reach"):
+        train(target, progress=False)
+    assert not target.run_dir.exists()
+
+
+def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
+    from experiments import task_transfer
+
+    order = []
+
+    def train_fn(config):
+        order.append((config.task, config.experiment, config.seed))
+        return train(config, progress=False)
+
+    study = task_transfer.TaskTransferConfig(
+        source="fetch_reach",
+        target="fetch_push",
+        seeds=(0,),
+        conditions=("scratch", "policy", "both"),
+        source_epochs=1,
+        epochs=1,
+        num_envs=2,
+        batch_size=32,
+        n_batches=2,
+        hidden_sizes=(16, 16),
+        eval_episodes=2,
+        cycles_per_epoch=2,
+        run_root=tmp_path,
+        video=True,
+    )
+    table = task_transfer.main(study, train_fn=train_fn)
+    assert order[0] == ("fetch_reach", "task_transfer_source", 0)
+    assert [o[1].split("/")[-1] for o in order[1:]] == ["scratch", "policy", "both"]
+    out = tmp_path / "fetch_push" / "task_transfer" / "from_fetch_reach"
+    import json
+
+    saved = json.loads((out / "both" / "seed_0" / "config.json").read_text())
+    source = str(tmp_path / "fetch_reach" / "task_transfer_source" / "seed_0")
+    assert saved["init_from"] == source and saved["agent"]["cvae"]["init_from"] == source
+    assert saved["agent"]["cvae"]["q_filter"] and saved["agent"]["cvae"]["kl_weight"] == 0.05
+    assert "source: fetch_reach" in table and "fetch_push: both" in table
+    assert (out / "task_transfer.png").stat().st_size > 1000
+    assert len((out / "task_transfer.csv").read_text().splitlines()) == 5
+    assert (out / "policy.mp4").stat().st_size > 1000
+    # Finished runs are kept: the same command trains nothing.
+    order.clear()
+    task_transfer.main(study, train_fn=train_fn)
+    assert order == []
+    with pytest.raises(ValueError, match="same task"):
+        task_transfer.main(dataclasses.replace(study, target="fetch_reach"))

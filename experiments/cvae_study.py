@@ -104,7 +104,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         weight_temperature=study.weight_temperature,
         q_filter=study.q_filter and variant in ("kl", "both"),
         kl_target=study.kl_target if variant in ("kl", "both") else None,
-        init_from=study.cvae_from if variant != "vanilla" else None,
+        init_from=(study.cvae_from,) if study.cvae_from and variant != "vanilla" else (),
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
     )
     suffix = ""

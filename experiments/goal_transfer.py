@@ -173,7 +173,7 @@ def run_config(
         kl_weight=study.kl_weight if guided and kl else 0.0,
         kl_samples=study.kl_samples,
         q_filter=guided and kl and study.q_filter,
-        init_from=str(cvae_from) if guided and cvae_from is not None else None,
+        init_from=(str(cvae_from),) if guided and cvae_from is not None else (),
     )
     agent = DDPGConfig(
         batch_size=schedule["batch_size"],

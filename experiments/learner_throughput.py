@@ -46,6 +46,8 @@ class LearnerThroughputConfig:
     """Learners to measure (see the module docstring)."""
     cvae_batch_size: int | None = None
     """`agent.cvae.batch_size` of the CVAE variants (None: the whole batch)."""
+    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    """Hidden widths of the actor and the critic."""
 
 
 VARIANTS = {
@@ -77,13 +79,17 @@ def _fetch_push_spec() -> GoalSpec:
 
 
 def measure(
-    batch_size: int, cycles: int, variant: str = "vanilla", cvae_batch_size: int | None = None
+    batch_size: int,
+    cycles: int,
+    variant: str = "vanilla",
+    cvae_batch_size: int | None = None,
+    hidden_sizes: tuple[int, ...] = (256, 256, 256),
 ) -> dict:
     spec = _fetch_push_spec()
     cvae = VARIANTS[variant]
     if cvae.enabled:
         cvae = dataclasses.replace(cvae, batch_size=cvae_batch_size)
-    config = DDPGConfig(batch_size=batch_size, cvae=cvae)
+    config = DDPGConfig(batch_size=batch_size, hidden_sizes=hidden_sizes, cvae=cvae)
     agent = Agent(config, spec)
     state = agent.learner.init(jax.random.PRNGKey(0))
     rng = np.random.default_rng(0)
@@ -133,12 +139,15 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
     print(f"float32 matmul ({config.matmul_size}^2): {rate / 1e9:.1f} GFLOP/s")
     if config.cvae_batch_size is not None:
         print(f"CVAE rows per SGD step: {config.cvae_batch_size}")
+    print(f"hidden sizes: {'x'.join(str(w) for w in config.hidden_sizes)}")
     print("| learner | batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor |")
     print("|---|---|---|---|---|---|")
     rows = []
     for variant in config.variants:
         for batch_size in config.batch_sizes:
-            row = measure(batch_size, config.cycles, variant, config.cvae_batch_size)
+            row = measure(
+                batch_size, config.cycles, variant, config.cvae_batch_size, config.hidden_sizes
+            )
             floor = rate / row["flops_per_step"]
             row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
             rows.append(row)

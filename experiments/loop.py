@@ -15,7 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 from tqdm import tqdm
 
-from agents import carry
+from agents import carry, normalization
 from agents.ddpg_her import replay as replay_lib
 from agents.ddpg_her.config import DDPGConfig
 from agents.learner import PolicyParams, make_learner, policy_params
@@ -455,33 +455,98 @@ def _time_line(epoch: int, record: dict) -> str:
     return f"epoch {epoch}: " + ", ".join(parts)
 
 
-def load_cvae_into(state, agent: Agent, path, task: str | None = None):
-    """Replaces the run's CVAE with one saved by another run (`cvae.npz` or its run dir).
+def load_cvae_into(state, agent: Agent, paths, task: str | None = None):
+    """Replaces the run's CVAE with the ones saved by other runs (`cvae.npz` or its run dir):
+    one, or several fused (`agent.cvae.fusion`, agents/cvae/fusion.py).
 
-    The CVAE keeps the normaliser statistics of the run that trained it: its conditions are
-    built with them (the new run's own statistics start afresh and describe other data). A CVAE
-    of another task with other parts is carried through their feature map (`agents.carry`).
+    A CVAE keeps the normaliser statistics of the run that trained it: its conditions are built
+    with them (the new run's own statistics start afresh and describe other data); a fused one
+    takes its members' pooled statistics. A CVAE of another task with other parts is carried
+    through their feature map (`agents.carry`).
     """
-    from agents.cvae.learning import load_cvae
+    import dataclasses
+
+    from agents.cvae import fusion
+    from agents.cvae.learning import load_cvae, make_cvae
 
     if agent.learner.cvae is None:
         raise ValueError("agent.cvae.init_from needs --agent.cvae.enabled")
-    path = pathlib.Path(path)
-    if path.is_dir():
-        path = path / "checkpoints" / io.CVAE
-    what = f"agent.cvae.init_from {path}"
+    paths = [paths] if isinstance(paths, str | pathlib.Path) else list(paths)
+    run_cvae = agent.learner.cvae
+    spec = agent.learner.goal_spec
+    member_cvae = run_cvae
+    if len(paths) > 1:
+        single = dataclasses.replace(run_cvae.config, init_from=())
+        member_cvae = make_cvae(single, run_cvae.condition_dim, run_cvae.action_dim)
+    members = []
+    for path in map(pathlib.Path, paths):
+        if path.is_dir():
+            path = path / "checkpoints" / io.CVAE
+        what = f"agent.cvae.init_from {path}"
+        maps = []
 
-    def feature_map_of(normalizer):
-        sizes = tuple(int(np.shape(normalizer.as_dict()[f"[{i}].total"])[-1]) for i in range(2))
-        config_path = path.parent.parent / "config.json"
-        saved_config = json.loads(config_path.read_text()) if config_path.exists() else None
-        return source_feature_map(saved_config, sizes, agent.learner.goal_spec, task, what)
+        def feature_map_of(normalizer, path=path, what=what, maps=maps):
+            sizes = tuple(int(np.shape(normalizer.as_dict()[f"[{i}].total"])[-1]) for i in (0, 1))
+            config_path = path.parent.parent / "config.json"
+            saved_config = json.loads(config_path.read_text()) if config_path.exists() else None
+            maps.append(source_feature_map(saved_config, sizes, spec, task, what))
+            return maps[-1]
 
-    cvae_state, normalizer = load_cvae(path, agent.learner.cvae, feature_map_of)
-    if normalizer is None:
-        raise ValueError(f"CVAE {path} was saved without its normaliser statistics")
-    stats = io.restore_like(state.cvae_stats, normalizer, f"normaliser statistics of {path}")
-    return state._replace(cvae_state=cvae_state, cvae_stats=stats)
+        cvae_state, normalizer = load_cvae(path, member_cvae, feature_map_of)
+        if normalizer is None:
+            raise ValueError(f"CVAE {path} was saved without its normaliser statistics")
+        stats = io.restore_like(state.cvae_stats, normalizer, f"normaliser statistics of {path}")
+        members.append((path, cvae_state, stats, maps[0] if maps else None))
+    if len(members) == 1:
+        return state._replace(cvae_state=members[0][1], cvae_stats=members[0][2])
+    eps = agent.config.norm_eps
+    pooled = fusion.pooled_statistics([stats for _, _, stats, _ in members])
+    affine = fusion.member_affine([stats for _, _, stats, _ in members], pooled, eps)
+    stacked = jax.tree.map(lambda *x: jnp.stack(x), *[m[1].params for m in members])
+    pooled = jax.tree.map(lambda t, v: jnp.asarray(v, t.dtype), state.cvae_stats, pooled)
+    if run_cvae.config.fusion == "ensemble":
+        params = {"members": stacked, "scale": affine[0], "shift": affine[1]}
+        return state._replace(cvae_state=run_cvae.with_params(params), cvae_stats=pooled)
+    conditions = np.stack(
+        [_member_conditions(path, fmap, pooled, agent.config) for path, _, _, fmap in members]
+    )
+    cvae_state, metrics = fusion.distill(
+        run_cvae.config,
+        run_cvae.action_dim,
+        stacked,
+        conditions,
+        affine,
+        jax.random.PRNGKey(0),
+        run_cvae.config.distill_steps,
+        run_cvae.config.batch_size or 256,
+    )
+    summary = ", ".join(f"{key} {value:.3f}" for key, value in metrics.items())
+    print(f"distilled {len(members)} CVAEs: {summary}", flush=True)
+    return state._replace(cvae_state=cvae_state, cvae_stats=pooled)
+
+
+def _member_conditions(cvae_path: pathlib.Path, fmap, pooled, config, rows: int = 4096):
+    """[rows, O + G] states of a CVAE's own run (from its replay in `latest.npz`) in this run's
+    layout (parts of this task the member's lacks at the pooled mean), normalised with the
+    pooled statistics: what the distilled CVAE learns the member's actions on."""
+    latest = cvae_path.parent / io.LATEST
+    payload = io.load_checkpoint(latest, required=("replay_episodes",))
+    episodes = payload["replay_episodes"].as_dict()
+    observation = np.asarray(episodes[".observation"])[:, :-1]
+    goal = np.asarray(episodes[".desired_goal"])
+    observation = observation.reshape(-1, observation.shape[-1])
+    goal = goal.reshape(-1, goal.shape[-1])
+    pick = np.random.default_rng(0).integers(0, len(observation), rows)
+    parts = []
+    for values, stats, index in (
+        (observation[pick], pooled[0], None if fmap is None else fmap.observation),
+        (goal[pick], pooled[1], None if fmap is None else fmap.goal),
+    ):
+        if index is not None:
+            mean = np.asarray(normalization.mean_std(stats, config.norm_eps)[0])
+            values = np.where(index >= 0, values[:, np.maximum(index, 0)], mean)
+        parts.append(normalization.normalize(stats, values, config.norm_eps, config.norm_clip))
+    return np.concatenate(parts, axis=-1)
 
 
 def finish_run(config: TrainConfig, agent: Agent, state) -> dict:
@@ -617,7 +682,11 @@ def _agent_kwargs(saved: dict) -> dict:
 
     kwargs = tuples(saved)
     if isinstance(kwargs.get("cvae"), dict):
-        kwargs["cvae"] = CVAEConfig(**tuples(kwargs["cvae"]))
+        cvae = tuples(kwargs["cvae"])
+        # Runs saved before several CVAEs could be fused hold one path or null.
+        if not isinstance(cvae.get("init_from", ()), tuple):
+            cvae["init_from"] = () if cvae["init_from"] is None else (cvae["init_from"],)
+        kwargs["cvae"] = CVAEConfig(**cvae)
     if isinstance(kwargs.get("sac"), dict):
         kwargs["sac"] = SACConfig(**tuples(kwargs["sac"]))
     return kwargs

@@ -134,7 +134,7 @@ def condition_config(study: TaskTransferConfig, condition: str, seed: int, sourc
         kl_weight=study.kl_weight if kl else 0.0,
         kl_samples=study.kl_samples,
         q_filter=kl and study.q_filter,
-        init_from=str(source) if guided else None,
+        init_from=(str(source),) if guided else (),
     )
     return _train_config(
         study,

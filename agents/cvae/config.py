@@ -39,8 +39,16 @@ class CVAEConfig:
     batch's standard deviation of returns (a row one deviation higher weighs e^T times more)."""
     frozen: bool = False
     """Keep the CVAE's parameters fixed (a CVAE carried over from another run)."""
-    init_from: str | None = None
-    """Load the CVAE from a run directory or checkpoint (transfer across goal settings/tasks)."""
+    init_from: tuple[str, ...] = ()
+    """Load the CVAE from a run directory or checkpoint (transfer across goal settings/tasks);
+    several: fuse them (`fusion`)."""
+    fusion: Literal["ensemble", "distilled"] = "ensemble"
+    """How several `init_from` CVAEs become one (agents/cvae/fusion.py): their equal-weight
+    mixture, or one CVAE with a task embedding distilled from their samples on their own
+    tasks' states."""
+    distill_steps: int = 2000
+    """SGD steps of the distillation (`fusion distilled`), each of `batch_size` (or 256) rows
+    per member."""
 
     # Guidance 1: exploration noise scaled by the CVAE's action variance.
     variance_exploration: bool = False
@@ -102,4 +110,8 @@ class CVAEConfig:
             raise ValueError("agent.cvae.q_filter filters the KL term: it needs kl_weight > 0")
         if self.kl_target is not None and self.kl_weight <= 0:
             raise ValueError("agent.cvae.kl_target needs an initial agent.cvae.kl_weight > 0")
+        if isinstance(self.init_from, str):
+            raise ValueError("agent.cvae.init_from is a tuple of paths, got one string")
+        if self.distill_steps < 1:
+            raise ValueError(f"agent.cvae.distill_steps must be positive, got {self.distill_steps}")
         return self

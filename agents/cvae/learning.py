@@ -42,6 +42,7 @@ class CVAE:
         train_step: `(state, condition, action, weights, key) -> (state, metrics)`.
         sample: `(params, condition [B, C], key, num_samples) -> actions [M, B, A]`.
         log_prob: `(params, condition, action, key) -> [B]` IWAE estimate of log p(a | s, g).
+        with_params: `params -> CVAEState` with a fresh optimiser.
     """
 
     init: Callable
@@ -52,22 +53,17 @@ class CVAE:
     config: CVAEConfig
     condition_dim: int
     action_dim: int
+    with_params: Callable
 
 
 def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
-    """Builds the CVAE's pure functions."""
+    """Builds the CVAE's pure functions (one model; `agents.cvae.fusion.make_run_cvae` builds
+    the fused ones a run guided by several CVAEs has)."""
     latent_dim = config.latent_dim or 2 * action_dim
     networks = make_cvae_networks(config.hidden_sizes, latent_dim, action_dim)
-    optimizer = optax.adam(config.learning_rate)
 
-    def init(key) -> CVAEState:
-        params = networks.init(key, jnp.zeros((1, condition_dim)), jnp.zeros((1, action_dim)))
-        return CVAEState(
-            params,
-            optimizer.init(params),
-            jnp.full((action_dim,), 0.1, jnp.float32),
-            jnp.zeros((), jnp.int32),
-        )
+    def init_params(key):
+        return networks.init(key, jnp.zeros((1, condition_dim)), jnp.zeros((1, action_dim)))
 
     def loss(params, condition, action, weights, key):
         if config.objective == "iwae":
@@ -88,6 +84,28 @@ def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
 
     def log_prob(params, condition, action, key):
         return losses.iwae_log_prob(params, networks, condition, action, key, config.iwae_samples)
+
+    return build_cvae(config, condition_dim, action_dim, init_params, loss, sample, log_prob)
+
+
+def build_cvae(
+    config: CVAEConfig, condition_dim: int, action_dim: int, init_params, loss, sample, log_prob
+) -> CVAE:
+    """A CVAE of given parameter, loss, sampling and density functions, with the state,
+    optimiser and training step every CVAE shares."""
+    optimizer = optax.adam(config.learning_rate)
+
+    def with_params(params) -> CVAEState:
+        """A state of these parameters with a fresh optimiser (a fused CVAE's start)."""
+        return CVAEState(
+            params,
+            optimizer.init(params),
+            jnp.full((action_dim,), 0.1, jnp.float32),
+            jnp.zeros((), jnp.int32),
+        )
+
+    def init(key) -> CVAEState:
+        return with_params(init_params(key))
 
     def train_step(state: CVAEState, condition, action, weights, key):
         loss_key, sample_key = jax.random.split(key)
@@ -117,7 +135,9 @@ def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
             metrics["cvae/action_variance"] = jnp.mean(variance)
         return CVAEState(params, opt_state, variance_mean, state.steps + 1), metrics
 
-    return CVAE(init, loss, train_step, sample, log_prob, config, condition_dim, action_dim)
+    return CVAE(
+        init, loss, train_step, sample, log_prob, config, condition_dim, action_dim, with_params
+    )
 
 
 def save_cvae(path: pathlib.Path, state: CVAEState, cvae: CVAE, normalizer=None) -> pathlib.Path:

@@ -18,7 +18,8 @@ from agents import learner as common
 from agents import normalization
 from agents.cvae import guidance
 from agents.cvae import losses as cvae_losses
-from agents.cvae.learning import CVAE, CVAEState, make_cvae
+from agents.cvae.fusion import make_run_cvae
+from agents.cvae.learning import CVAE, CVAEState
 from agents.ddpg_her import acting, losses
 from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.networks import Networks, make_networks
@@ -102,7 +103,9 @@ def make_parts(config: DDPGConfig, goal_spec: GoalSpec) -> Parts:
     cvae_config = config.cvae
     condition_dim = goal_spec.observation_dim + goal_spec.goal_dim
     cvae = (
-        make_cvae(cvae_config, condition_dim, goal_spec.action_dim) if cvae_config.enabled else None
+        make_run_cvae(cvae_config, condition_dim, goal_spec.action_dim)
+        if cvae_config.enabled
+        else None
     )
     return Parts(
         config=config,

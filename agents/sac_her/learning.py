@@ -19,7 +19,8 @@ import optax
 from agents import learner as common
 from agents import normalization
 from agents.cvae import losses as cvae_losses
-from agents.cvae.learning import CVAE, CVAEState, make_cvae
+from agents.cvae.fusion import make_run_cvae
+from agents.cvae.learning import CVAE, CVAEState
 from agents.ddpg_her.replay import ReplayState
 from agents.learner import Learner, policy_params, preprocess
 from agents.sac_her import acting, losses
@@ -75,7 +76,9 @@ def make_parts(config, goal_spec: GoalSpec) -> Parts:
     sac = config.sac
     condition_dim = goal_spec.observation_dim + goal_spec.goal_dim
     cvae = (
-        make_cvae(config.cvae, condition_dim, goal_spec.action_dim) if config.cvae.enabled else None
+        make_run_cvae(config.cvae, condition_dim, goal_spec.action_dim)
+        if config.cvae.enabled
+        else None
     )
     temperature_rate = sac.temperature_learning_rate or config.actor_learning_rate
     return Parts(

@@ -297,7 +297,7 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
     frozen = dataclasses.replace(
-        cvae, frozen=True, init_from=str(config.run_dir), variance_exploration=True
+        cvae, frozen=True, init_from=(str(config.run_dir),), variance_exploration=True
     )
     follow = dataclasses.replace(
         config,
@@ -330,7 +330,7 @@ def test_a_carried_over_cvae_builds_its_conditions_with_its_own_statistics():
     spec = GoalSpec(5, 3, 2, 10, *position_goal_fns(0.05, "sparse"))
     plain = make_learner(DDPGConfig(cvae=CVAEConfig(enabled=True)), spec)
     assert plain.init(jax.random.PRNGKey(0)).cvae_stats is None
-    config = DDPGConfig(cvae=CVAEConfig(enabled=True, init_from="elsewhere"))
+    config = DDPGConfig(cvae=CVAEConfig(enabled=True, init_from=("elsewhere",)))
     learner = make_learner(config, spec)
     state = learner.init(jax.random.PRNGKey(0))
     rng = np.random.default_rng(0)

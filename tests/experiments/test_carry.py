@@ -22,7 +22,7 @@ def test_a_reach_policy_and_cvae_carried_to_push_act_as_on_reach(tmp_path, learn
     train(source, progress=False)
     reach = tasks.load("fetch_reach").task.goal_spec
     push = tasks.load("fetch_push").task.goal_spec
-    carried = dataclasses.replace(GUIDED.cvae, init_from=str(source.run_dir))
+    carried = dataclasses.replace(GUIDED.cvae, init_from=(str(source.run_dir),))
     source_agent = Agent(GUIDED, reach, learner)
     agent = Agent(dataclasses.replace(GUIDED, cvae=carried), push, learner)
     saved = io.load_checkpoint(source.run_dir / "checkpoints" / io.BEST)["state"]
@@ -106,7 +106,7 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
 
     saved = json.loads((out / "both" / "seed_0" / "config.json").read_text())
     source = str(tmp_path / "fetch_reach" / "task_transfer_source" / "seed_0")
-    assert saved["init_from"] == source and saved["agent"]["cvae"]["init_from"] == source
+    assert saved["init_from"] == source and saved["agent"]["cvae"]["init_from"] == [source]
     assert saved["agent"]["cvae"]["q_filter"] and saved["agent"]["cvae"]["kl_weight"] == 0.05
     assert "source: fetch_reach" in table and "fetch_push: both" in table
     assert (out / "task_transfer.png").stat().st_size > 1000
@@ -118,3 +118,25 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     assert order == []
     with pytest.raises(ValueError, match="same task"):
         task_transfer.main(dataclasses.replace(study, target="fetch_reach"))
+
+
+@pytest.mark.parametrize("fusion", ["ensemble", "distilled"])
+def test_a_run_guided_by_several_fused_cvaes_trains(tmp_path, fusion):
+    members = []
+    for seed in (0, 1):
+        member = tiny_config(tmp_path / f"member{seed}", epochs=1, seed=seed, agent=GUIDED)
+        train(member, progress=False)
+        members.append(str(member.run_dir))
+    cvae = dataclasses.replace(
+        GUIDED.cvae, init_from=tuple(members), fusion=fusion, distill_steps=20, kl_weight=0.05
+    )
+    run = tiny_config(
+        tmp_path / "fused",
+        epochs=1,
+        task="fetch_push",
+        agent=dataclasses.replace(GUIDED, cvae=cvae),
+    )
+    summary = train(run, progress=False)
+    assert summary["env_steps"] == 200
+    records = io.read_metrics(run.run_dir)
+    assert np.isfinite(records[-1]["loss/actor"]) and "cvae/loss" in records[-1]

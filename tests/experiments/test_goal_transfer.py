@@ -50,7 +50,7 @@ def test_the_study_runs_its_chains_and_writes_its_report(tmp_path):
         first, second = out / "cvae" / "0_far_left" / f"seed_{seed}", out / "cvae" / "1_raised"
         second = second / f"seed_{seed}"
         agent = json.loads((second / "config.json").read_text())["agent"]
-        assert agent["cvae"]["init_from"] == str(first) and not agent["cvae"]["frozen"]
+        assert agent["cvae"]["init_from"] == [str(first)] and not agent["cvae"]["frozen"]
         a = _cvae_state(first)
         b = _cvae_state(second)
         assert int(b[".steps"]) > int(a[".steps"]) > 0
@@ -143,4 +143,4 @@ def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     setting = study.setting_names[1]
     assert config.experiment == f"goal_transfer_sac/both/1_{setting}"
     assert study.study_dir == tmp_path / "fetch_reach" / "goal_transfer_sac"
-    assert config.agent.cvae.q_filter and config.agent.cvae.init_from == str(tmp_path / "b")
+    assert config.agent.cvae.q_filter and config.agent.cvae.init_from == (str(tmp_path / "b"),)

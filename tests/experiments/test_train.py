@@ -312,7 +312,7 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     )
     guided = cvae_study.variant_config(study, "kl", 1)
     assert guided.experiment == "cvae_kl_transfer_frozen_left"
-    assert guided.agent.cvae.frozen and guided.agent.cvae.init_from == study.cvae_from
+    assert guided.agent.cvae.frozen and guided.agent.cvae.init_from == (study.cvae_from,)
     assert guided.env_kwargs["target_offset"] == (0.0, 0.1, 0.0)
     assert guided.env_kwargs["target_range"] == 0.05
     vanilla = cvae_study.variant_config(study, "vanilla", 1)

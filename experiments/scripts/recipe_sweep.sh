@@ -10,7 +10,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 TASK=${TASK:-fetch_push}
-POINTS=${POINTS:-published b512 b256 s20 h128 b512-h128 e16-b512 e64 b2048}
+POINTS=${POINTS:-published b512 h128 b512-h128 b256 s20 e64 e16-b512 b2048}
 for seed in ${SEEDS:-0 1 2}; do
   for point in $POINTS; do
     $PY -m experiments.recipe_sweep --task "$TASK" --points "$point" --seeds "$seed" \

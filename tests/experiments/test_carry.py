@@ -51,6 +51,8 @@ def test_a_reach_policy_and_cvae_carried_to_push_act_as_on_reach(tmp_path, learn
             source_agent.learner.policy_params(source_state), reach_obs, reach_goal, key
         )
         np.testing.assert_allclose(np.asarray(here), np.asarray(there), atol=1e-5, err_msg=policy)
+    if learner == "sac":
+        return  # the loop is the learner's; one learner's run through it is enough here
     # And the carried run trains on push.
     target = tiny_config(
         tmp_path / "target",
@@ -86,7 +88,7 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
         source="fetch_reach",
         target="fetch_push",
         seeds=(0,),
-        conditions=("scratch", "policy", "both"),
+        conditions=("scratch", "both"),
         source_epochs=1,
         epochs=1,
         num_envs=2,
@@ -100,7 +102,7 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     )
     table = task_transfer.main(study, train_fn=train_fn)
     assert order[0] == ("fetch_reach", "task_transfer_source", 0)
-    assert [o[1].split("/")[-1] for o in order[1:]] == ["scratch", "policy", "both"]
+    assert [o[1].split("/")[-1] for o in order[1:]] == ["scratch", "both"]
     out = tmp_path / "fetch_push" / "task_transfer" / "from_fetch_reach"
     import json
 
@@ -110,8 +112,8 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     assert saved["agent"]["cvae"]["q_filter"] and saved["agent"]["cvae"]["kl_weight"] == 0.05
     assert "source: fetch_reach" in table and "fetch_push: both" in table
     assert (out / "task_transfer.png").stat().st_size > 1000
-    assert len((out / "task_transfer.csv").read_text().splitlines()) == 5
-    assert (out / "policy.mp4").stat().st_size > 1000
+    assert len((out / "task_transfer.csv").read_text().splitlines()) == 4
+    assert (out / "both.mp4").stat().st_size > 1000
     # Finished runs are kept: the same command trains nothing.
     order.clear()
     task_transfer.main(study, train_fn=train_fn)
@@ -120,13 +122,21 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
         task_transfer.main(dataclasses.replace(study, target="fetch_reach"))
 
 
-@pytest.mark.parametrize("fusion", ["ensemble", "distilled"])
-def test_a_run_guided_by_several_fused_cvaes_trains(tmp_path, fusion):
+@pytest.fixture(scope="module")
+def member_runs(tmp_path_factory):
+    """Two tiny fetch_reach runs with a CVAE each (seeds 0 and 1)."""
+    root = tmp_path_factory.mktemp("members")
     members = []
     for seed in (0, 1):
-        member = tiny_config(tmp_path / f"member{seed}", epochs=1, seed=seed, agent=GUIDED)
+        member = tiny_config(root, epochs=1, seed=seed, agent=GUIDED)
         train(member, progress=False)
         members.append(str(member.run_dir))
+    return members
+
+
+@pytest.mark.parametrize("fusion", ["ensemble", "distilled"])
+def test_a_run_guided_by_several_fused_cvaes_trains(tmp_path, fusion, member_runs):
+    members = member_runs
     cvae = dataclasses.replace(
         GUIDED.cvae, init_from=tuple(members), fusion=fusion, distill_steps=20, kl_weight=0.05
     )

@@ -3,9 +3,12 @@
 
 A `.../<task>/goal_transfer` folder gets the goal transfer study's report
 (`experiments.goal_transfer.report`: Markdown and CSV tables, a figure per condition, steps to
-success); any other folder of experiments (`<task>/<experiment>/seed_<n>/metrics.jsonl`, the
-CVAE studies) gets one table row and one curve per experiment (`report.md`, `report.csv`,
-`report.png`). Only `metrics.jsonl` and `config.json` are read, so a clone regenerates them.
+success); a `.../<target>/task_transfer/from_<source>` folder the cross-task study's
+(`experiments.task_transfer.report`); a `.../<task>/recipe` folder the recipe frontier
+(`experiments.recipe_sweep`, its target the last threshold); any other folder of experiments
+(`<task>/<experiment>/seed_<n>/metrics.jsonl`, the CVAE studies) gets one table row and one
+curve per experiment (`report.md`, `report.csv`, `report.png`). Only `metrics.jsonl` and
+`config.json` are read, so a clone regenerates them.
 """
 
 import csv
@@ -46,6 +49,37 @@ def main(config: ReportConfig) -> str:
             video=False,
         )
         return goal_transfer.report(study)
+    if path.name.startswith("from_") and path.parent.name.startswith("task_transfer"):
+        from experiments import task_transfer
+
+        learner = path.parent.name.removeprefix("task_transfer").removeprefix("_") or "ddpg"
+        present = tuple(
+            c for c in task_transfer.CONDITIONS if any((path / c).glob("seed_*/metrics.jsonl"))
+        )
+        study = task_transfer.TaskTransferConfig(
+            source=path.name.removeprefix("from_"),
+            target=path.parent.parent.name,
+            learner=learner,
+            conditions=present,
+            thresholds=tuple(config.thresholds[:2]),
+            run_root=path.parent.parent.parent,
+            report_only=True,
+            video=False,
+        )
+        return task_transfer.report(study)
+    if path.name == "recipe":
+        from experiments import recipe_sweep
+
+        kept = [p.name for p in path.iterdir() if any(p.glob("seed_*/metrics.jsonl"))]
+        points = tuple(sorted(kept))
+        study = recipe_sweep.RecipeSweepConfig(
+            task=path.parent.name,
+            points=points,
+            target=config.thresholds[-1],
+            run_root=path.parent.parent,
+            report_only=True,
+        )
+        return recipe_sweep.main(study)
     experiments = sorted(p for p in path.iterdir() if any(p.glob("seed_*/metrics.jsonl")))
     if not experiments:
         raise FileNotFoundError(f"no <experiment>/seed_*/metrics.jsonl under {path}")

@@ -118,6 +118,12 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     order.clear()
     task_transfer.main(study, train_fn=train_fn)
     assert order == []
+    # The report rebuilds from the metrics alone.
+    from experiments import report
+
+    (out / "task_transfer.md").unlink()
+    assert "fetch_push: both" in report.main(report.ReportConfig(path=out))
+    assert (out / "task_transfer.md").exists()
     with pytest.raises(ValueError, match="same task"):
         task_transfer.main(dataclasses.replace(study, target="fetch_reach"))
 

@@ -135,3 +135,9 @@ def test_sweep_runs_points_interleaved_and_draws_its_frontier(tmp_path, monkeypa
     order.clear()
     recipe_sweep.main(study, train_fn=train_fn)
     assert order == []
+    # The report rebuilds the frontier from the metrics alone.
+    from experiments import report
+
+    (out / "recipe_frontier.png").unlink()
+    table = report.main(report.ReportConfig(path=out, thresholds=(1.0,)))
+    assert "| b64-e4 |" in table and (out / "recipe_frontier.png").exists()

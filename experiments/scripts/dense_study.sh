@@ -10,7 +10,7 @@ cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 for seed in ${SEEDS:-0 1 2}; do
   for data in all_weighted unmet_then_reached; do
-    $PY -m experiments.cvae_study --task fetch_reach --variants variance kl --seeds "$seed" \
+    $PY -m experiments.cvae_study --preset published --task fetch_reach --variants variance kl --seeds "$seed" \
       --epochs 10 --num-envs 2 --batch-size 256 --eval-episodes 10 --reward-type dense \
       --cvae-data "$data"
     suffix=$([ "$data" = all_weighted ] && echo "_all_weighted" || echo "")

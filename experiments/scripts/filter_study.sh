@@ -8,7 +8,7 @@ cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 for seed in ${SEEDS:-0 1 2}; do
   for data in unmet_then_reached reached; do
-    $PY -m experiments.cvae_study --task fetch_push --variants kl --seeds "$seed" --epochs 12 \
+    $PY -m experiments.cvae_study --preset published --task fetch_push --variants kl --seeds "$seed" --epochs 12 \
       --cvae-data "$data"
     suffix=$([ "$data" = reached ] && echo "_reached" || echo "")
     run=runs/fetch_push/cvae_kl${suffix}/seed_${seed}

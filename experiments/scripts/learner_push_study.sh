@@ -3,14 +3,16 @@
 # (38 episodes and 40 SGD steps of batch 1024 per cycle, 50 evaluation episodes, 12 epochs =
 # 1.14M steps, stopped at 0.97), 3 seeds, the two learners interleaved seed by seed.
 # Resumable: rerun the same command. Kept results go to experiments/results/.
+# TASK=fetch_pick_and_place runs the same pair on pick-and-place.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
+TASK=${TASK:-fetch_push}
 for seed in ${SEEDS:-0 1 2}; do
   for learner in ddpg sac; do
-    $PY -m experiments.cvae_study --task fetch_push --variants vanilla --seeds "$seed" \
+    $PY -m experiments.cvae_study --preset published --task "$TASK" --variants vanilla --seeds "$seed" \
       --epochs 12 --learner "$learner"
     prefix=$([ "$learner" = sac ] && echo "sac_" || echo "")
-    $PY -m experiments.keep "runs/fetch_push/${prefix}cvae_vanilla/seed_${seed}"
+    $PY -m experiments.keep "runs/$TASK/${prefix}cvae_vanilla/seed_${seed}"
   done
 done

@@ -18,7 +18,7 @@ if [ ! -f "$source/checkpoints/cvae.npz" ]; then
 fi
 for seed in ${SEEDS:-0 1 2}; do
   for filter in --q-filter --no-q-filter; do
-    $PY -m experiments.cvae_study --task fetch_pick_and_place --variants kl --seeds "$seed" \
+    $PY -m experiments.cvae_study --preset published --task fetch_pick_and_place --variants kl --seeds "$seed" \
       --epochs 12 --cvae-from "$source" --freeze-cvae --tag from_left14 $filter
     suffix=$([ "$filter" = --q-filter ] && echo "_qfilter" || echo "")
     $PY -m experiments.keep "runs/fetch_pick_and_place/cvae_kl_transfer_frozen${suffix}_from_left14/seed_${seed}"

@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Issue "SAC + HER", the KL benchmark on fetch_push: SAC + HER with the method's exact KL
+# (Monte Carlo on reparameterised policy samples, log p from the CVAE's IWAE bound, alpha 0.05)
+# from scratch and toward the frozen CVAE carried from the left quarter (the source DDPG + HER
+# study used: a passive-CVAE vanilla run on `--goal-offset 0 0.075 0 --goal-range 0.075`,
+# 12 epochs, remade here), against SAC vanilla (kept by learner_push_study.sh). 3 seeds, the
+# two arms interleaved seed by seed, published schedule. Resumable: rerun the same command.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+PY=${PY:-.venv/bin/python}
+source=runs/fetch_push/cvae_only_left/seed_0
+if [ ! -f "$source/checkpoints/cvae.npz" ]; then
+  resume=$([ -f "$source/checkpoints/latest.npz" ] && echo "--resume" || echo "")
+  $PY -m experiments.train --preset published --task fetch_push --experiment cvae_only_left \
+    --epochs 12 --no-video --goal-offset 0 0.075 0 --goal-range 0.075 --agent.cvae.enabled \
+    $resume
+  $PY -m experiments.keep "$source"
+fi
+for seed in ${SEEDS:-0 1 2}; do
+  for from in "" "$source"; do
+    args=(--preset published --task fetch_push --variants kl --seeds "$seed" --epochs 12
+      --learner sac)
+    if [ -n "$from" ]; then args+=(--cvae-from "$from" --freeze-cvae --tag from_left); fi
+    $PY -m experiments.cvae_study "${args[@]}"
+    name=$([ -n "$from" ] && echo "sac_cvae_kl_transfer_frozen_from_left" || echo "sac_cvae_kl")
+    $PY -m experiments.keep "runs/fetch_push/${name}/seed_${seed}"
+  done
+done

@@ -115,15 +115,33 @@ def measure(
         state, _ = agent.train_cycle(state, replay)
         jax.block_until_ready(state)
         times.append(time.perf_counter() - start)
-    return {**row, "sgd_steps_per_second": config.n_batches / statistics.median(times)}
+
+    # HER sampling alone: a cycle's n_batches samples in one jitted call, as in the cycle.
+    def samples(key):
+        keys = jax.random.split(key, config.n_batches)
+        return jax.lax.map(lambda k: _transitions(agent, replay, batch_size, k), keys)
+
+    sample = jax.jit(samples)
+    jax.block_until_ready(sample(jax.random.PRNGKey(2)))
+    sample_times = []
+    for i in range(cycles):
+        start = time.perf_counter()
+        jax.block_until_ready(sample(jax.random.PRNGKey(3 + i)))
+        sample_times.append(time.perf_counter() - start)
+    cycle = statistics.median(times)
+    return {
+        **row,
+        "sgd_steps_per_second": config.n_batches / cycle,
+        "her_sampling_share": statistics.median(sample_times) / cycle,
+    }
 
 
-def _transitions(agent, replay, batch_size):
+def _transitions(agent, replay, batch_size, key=None):
     from agents.ddpg_her import her
 
     config = agent.config
     return her.sample_transitions(
-        jax.random.PRNGKey(1),
+        jax.random.PRNGKey(1) if key is None else key,
         replay,
         batch_size,
         config.replay_strategy,
@@ -140,8 +158,11 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
     if config.cvae_batch_size is not None:
         print(f"CVAE rows per SGD step: {config.cvae_batch_size}")
     print(f"hidden sizes: {'x'.join(str(w) for w in config.hidden_sizes)}")
-    print("| learner | batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| learner | batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor "
+        "| HER sampling share of the cycle |"
+    )
+    print("|---|---|---|---|---|---|---|")
     rows = []
     for variant in config.variants:
         for batch_size in config.batch_sizes:
@@ -154,7 +175,7 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
             print(
                 f"| {variant} | {batch_size} | {row['sgd_steps_per_second']:.0f} | "
                 f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
-                f"{row['sgd_steps_per_second'] / floor:.2f} |",
+                f"{row['sgd_steps_per_second'] / floor:.2f} | {row['her_sampling_share']:.0%} |",
                 flush=True,
             )
     return rows

@@ -89,6 +89,8 @@ class TaskTransferConfig(grid.RayOptions):
     """Root of the runs."""
     report_only: bool = False
     """Train nothing: rebuild the report from the runs that exist."""
+    source_only: bool = False
+    """Train the seeds' source runs only (to share one with `--source-run` afterwards)."""
     video: bool = True
     """Render a video per condition of the seed-0 run (needs its checkpoint)."""
 
@@ -169,6 +171,8 @@ def jobs(study: TaskTransferConfig, train_fn=None) -> list[grid.Job]:
             key = str(source_config(study, seed).run_dir)
             out.append(grid.Job(key, functools.partial(_source_run, study, seed, train_fn)))
             after = (key,)
+        if study.source_only:
+            continue
         for condition in study.conditions:
             key = str(study.study_dir / condition / f"seed_{seed}")
             run = functools.partial(_condition_run, study, condition, seed, train_fn)
@@ -191,8 +195,12 @@ def _check(study: TaskTransferConfig) -> None:
 
 def main(study: TaskTransferConfig, train_fn=None) -> str:
     _check(study)
+    if study.source_only and study.source_run is not None:
+        raise ValueError("--source-only trains the source runs; it excludes --source-run")
     if not study.report_only:
         grid.run_jobs(jobs(study, train_fn), study)
+    if study.source_only:
+        return "trained the source runs of seeds " + " ".join(map(str, study.seeds))
     return report(study)
 
 

@@ -124,6 +124,8 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     (out / "task_transfer.md").unlink()
     assert "fetch_push: both" in report.main(report.ReportConfig(path=out))
     assert (out / "task_transfer.md").exists()
+    with pytest.raises(ValueError, match="excludes --source-run"):
+        task_transfer.main(dataclasses.replace(study, source_only=True, source_run=out))
     with pytest.raises(ValueError, match="same task"):
         task_transfer.main(dataclasses.replace(study, target="fetch_reach"))
 

@@ -1,0 +1,30 @@
+#!/usr/bin/env bash
+# Issue "cross-task transfer": the target task learnt (a) from scratch, (b) from the source's
+# best policy, (c) guided by the source's CVAE (KL + Q-filter, learning on), (d) both; 3 seeds,
+# interleaved seed by seed (the study's grid order). One source run (vanilla HER with a passive
+# CVAE) serves every seed, as in the earlier carried-CVAE studies; it is trained first.
+#   SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=5 SOURCE_EPOCHS=8 \
+#     THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
+#   SOURCE=fetch_push TARGET=fetch_pick_and_place EPOCHS=12 SOURCE_EPOCHS=12 \
+#     bash experiments/scripts/task_transfer_study.sh
+# Budgets: an epoch is 50 cycles x 38 episodes (95k steps on Fetch, 190k on the hand, about
+# 1 and 5 minutes here). Resumable: rerun the same command. Kept results go to
+# experiments/results/.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+PY=${PY:-.venv/bin/python}
+SOURCE=${SOURCE:-fetch_push}
+TARGET=${TARGET:-fetch_pick_and_place}
+PRESET=${PRESET:-published}
+source_run=runs/$SOURCE/task_transfer_source/seed_0
+$PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
+  --seeds 0 --source-only --source-epochs "${SOURCE_EPOCHS:-12}"
+$PY -m experiments.keep "$source_run"
+for seed in ${SEEDS:-0 1 2}; do
+  $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
+    --seeds "$seed" --source-run "$source_run" --epochs "${EPOCHS:-12}" \
+    --thresholds ${THRESHOLDS:-0.5 0.9} --no-video
+  $PY -m experiments.keep "runs/$TARGET/task_transfer/from_$SOURCE"
+done
+$PY -m experiments.report "experiments/results/$TARGET/task_transfer/from_$SOURCE" \
+  --thresholds ${THRESHOLDS:-0.5 0.9}

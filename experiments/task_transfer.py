@@ -188,6 +188,8 @@ def _check(study: TaskTransferConfig) -> None:
             tasks.make_task(name)  # raises, naming close matches
     if study.source == study.target:
         raise ValueError(f"source and target are the same task ({study.source})")
+    if study.source_only and study.source_run is not None:
+        raise ValueError("--source-only trains the source runs; it excludes --source-run")
     if study.source_run is not None:
         if not (study.source_run / "checkpoints" / io.CVAE).exists():
             raise FileNotFoundError(f"--source-run {study.source_run} has no saved CVAE")
@@ -195,8 +197,6 @@ def _check(study: TaskTransferConfig) -> None:
 
 def main(study: TaskTransferConfig, train_fn=None) -> str:
     _check(study)
-    if study.source_only and study.source_run is not None:
-        raise ValueError("--source-only trains the source runs; it excludes --source-run")
     if not study.report_only:
         grid.run_jobs(jobs(study, train_fn), study)
     if study.source_only:

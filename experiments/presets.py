@@ -38,6 +38,12 @@ class Recipe:
     cycles_per_epoch: int | None
     """Cycles between evaluations (None: the published 50, 10 for fetch_reach)."""
 
+    def short(self) -> str:
+        """e.g. "38 episodes, 40 x batch 1024, 256x256x256" (the schedule, one cell)."""
+        width = "x".join(str(w) for w in self.hidden_sizes)
+        text = f"{self.num_envs} episodes, {self.n_batches} x batch {self.batch_size}, {width}"
+        return text + f", {self.eval_episodes} eval episodes"
+
     def describe(self) -> str:
         cycles = (
             "the published cycles per epoch"

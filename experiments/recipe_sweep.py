@@ -118,7 +118,7 @@ def point_row(study: RecipeSweepConfig, point: str) -> dict:
     path = study.run_root / study.task / "recipe" / point
     row = summarize.summarize(path, thresholds=(study.target,), skip_unevaluated=True)
     row["point"] = point
-    row["recipe"] = parse_point(point, presets.get(study.base))[0].describe()
+    row["recipe"] = parse_point(point, presets.get(study.base))[0].short()
     per_seed = {key: [] for key in TIME_KEYS}
     for run in sorted(path.glob("seed_*")):
         records = [r for r in io.read_metrics(run) if "time/learner" in r]
@@ -135,7 +135,7 @@ def point_row(study: RecipeSweepConfig, point: str) -> dict:
 def table(rows: list[dict], target: float) -> tuple[str, str]:
     """(Markdown, CSV) of the sweep's rows."""
     head = (
-        f"| point | recipe | seeds | steps to {target} | minutes to {target} | "
+        f"| point | recipe (per cycle) | seeds | steps to {target} | minutes to {target} | "
         "s per 100k steps: physics / acting / learner / evaluation |"
     )
     lines = [head, "|---|---|---|---|---|---|"]
@@ -189,7 +189,8 @@ def plot_frontier(rows: list[dict], target: float, path: pathlib.Path, title: st
             capsize=3,
         )
         missed = row[f"missed_{target}"]
-        label = row["point"] + (f" ({missed} missed)" if missed else "")
+        label = f"{row['point']} ({row['seeds']} seed{'s' * (row['seeds'] > 1)}"
+        label += f", {missed} missed)" if missed else ")"
         ax.annotate(label, (x, y), textcoords="offset points", xytext=(5, 5), fontsize=8)
     ax.set_xlabel(f"env steps to {target} (M)")
     ax.set_ylabel(f"minutes to {target}")

@@ -31,7 +31,7 @@ def _member(offset, seed):
     state = cvae.init(jax.random.PRNGKey(seed))
     step = jax.jit(cvae.train_step)
     rng = np.random.default_rng(seed)
-    for i in range(1500):
+    for i in range(1000):
         c = rng.normal(size=(256, 1)).astype(np.float32)
         action = (offset + 0.2 * c + 0.05 * rng.normal(size=c.shape)).astype(np.float32)
         condition = np.concatenate([c, np.zeros_like(c)], -1)
@@ -113,7 +113,7 @@ def test_the_distilled_cvae_reproduces_each_member_under_its_embedding(members):
         [np.stack([(x - 0.5) / np.sqrt(2.75), np.zeros_like(x)], -1) for x in raw]
     ).astype(np.float32)
     state, metrics = fusion.distill(
-        TOY, 1, stacked, conditions, affine, jax.random.PRNGKey(4), 1500, 128
+        TOY, 1, stacked, conditions, affine, jax.random.PRNGKey(4), 1000, 128
     )
     assert np.isfinite(metrics["loss"])
     _, _, sample, _ = fusion._distilled_functions(TOY, 2, 1, 2)

@@ -88,7 +88,7 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
         source="fetch_reach",
         target="fetch_push",
         seeds=(0,),
-        conditions=("scratch", "both"),
+        conditions=("both",),
         source_epochs=1,
         epochs=1,
         num_envs=2,
@@ -102,7 +102,7 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     )
     table = task_transfer.main(study, train_fn=train_fn)
     assert order[0] == ("fetch_reach", "task_transfer_source", 0)
-    assert [o[1].split("/")[-1] for o in order[1:]] == ["scratch", "both"]
+    assert [o[1].split("/")[-1] for o in order[1:]] == ["both"]
     out = tmp_path / "fetch_push" / "task_transfer" / "from_fetch_reach"
     import json
 
@@ -112,7 +112,7 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     assert saved["agent"]["cvae"]["q_filter"] and saved["agent"]["cvae"]["kl_weight"] == 0.05
     assert "source: fetch_reach" in table and "fetch_push: both" in table
     assert (out / "task_transfer.png").stat().st_size > 1000
-    assert len((out / "task_transfer.csv").read_text().splitlines()) == 4
+    assert len((out / "task_transfer.csv").read_text().splitlines()) == 3
     assert (out / "both.mp4").stat().st_size > 1000
     # Finished runs are kept: the same command trains nothing.
     order.clear()

@@ -130,19 +130,6 @@ def train_settings(source, **agent_settings) -> dict:
     )
 
 
-def recipe_of(config) -> Recipe:
-    """The recipe a TrainConfig runs (its cycles as given, None when the task's own)."""
-    agent = config.agent
-    return Recipe(
-        num_envs=config.num_envs,
-        batch_size=agent.batch_size,
-        n_batches=agent.n_batches,
-        hidden_sizes=tuple(agent.hidden_sizes),
-        eval_episodes=config.eval_episodes,
-        cycles_per_epoch=config.cycles_per_epoch,
-    )
-
-
 def preset_in(argv: list[str]) -> str | None:
     """The value of `--preset NAME` or `--preset=NAME` in `argv` (the last one), or None."""
     name = None

@@ -92,10 +92,15 @@ def parse_point(name: str, base: presets.Recipe) -> tuple[presets.Recipe, int]:
     return presets.Recipe(**values), threads
 
 
+@functools.cache
+def _episode_length(task: str) -> int:
+    return tasks.load(task).task.goal_spec.episode_length
+
+
 def point_config(study: RecipeSweepConfig, point: str, seed: int) -> TrainConfig:
     """The TrainConfig of one point and seed."""
     recipe, threads = parse_point(point, presets.get(study.base))
-    episode_length = tasks.load(study.task).task.goal_spec.episode_length
+    episode_length = _episode_length(study.task)
     cycles = max(1, round(study.eval_every_steps / (recipe.num_envs * episode_length)))
     return TrainConfig(
         task=study.task,

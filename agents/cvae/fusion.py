@@ -162,8 +162,9 @@ def distill(
     """
     members, _, condition_dim = conditions.shape
     member_cvae = make_cvae(config, condition_dim, action_dim)
-    init_params, loss, _, _ = _distilled_functions(config, condition_dim, action_dim, members)
-    cvae = make_distilled_cvae(config, condition_dim, action_dim, members)
+    functions = _distilled_functions(config, condition_dim, action_dim, members)
+    init_params, loss = functions[:2]
+    cvae = build_cvae(config, condition_dim, action_dim, *functions)
     optimizer = optax.adam(config.learning_rate)
     scale, shift = (jnp.asarray(x)[:, None] for x in affine)
     conditions = jnp.asarray(conditions)

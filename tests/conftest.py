@@ -48,3 +48,44 @@ def run_episode(env, policy):
 
 def zeros(_):
     return np.zeros(4)
+
+
+# The reliability suite's verdicts: each test in tests/reliability is marked `verdict(...)`
+# (clear error, nothing lost, resumed exactly), and the terminal summary counts the passed tests
+# by verdict. Here, not in tests/reliability/conftest.py: under pytest-xdist only this conftest
+# is loaded by the controller, which writes the summary.
+import collections  # noqa: E402
+
+VERDICTS = ("clear error", "nothing lost", "resumed exactly")
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "verdict(name): what a reliability test shows")
+
+
+def pytest_collection_modifyitems(items):
+    for item in items:
+        marker = item.get_closest_marker("verdict")
+        if marker is not None and marker.args[0] not in VERDICTS:
+            raise pytest.UsageError(f"{item.nodeid}: unknown verdict {marker.args[0]!r}")
+
+
+def pytest_terminal_summary(terminalreporter):
+    counts, failed = collections.Counter(), collections.Counter()
+    for outcome, bucket in (("passed", counts), ("failed", failed)):
+        for report in terminalreporter.stats.get(outcome, []):
+            verdict = dict(report.user_properties).get("verdict")
+            if report.when == "call" and verdict is not None:
+                bucket[verdict] += 1
+    if counts or failed:
+        terminalreporter.write_sep("-", "reliability verdicts (passed / failed)")
+        for verdict in VERDICTS:
+            terminalreporter.write_line(f"{verdict}: {counts[verdict]} / {failed[verdict]}")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    outcome = yield
+    marker = item.get_closest_marker("verdict")
+    if marker is not None:  # user_properties travel with the report to an xdist controller
+        outcome.get_result().user_properties.append(("verdict", marker.args[0]))

@@ -54,11 +54,9 @@ def make_task(name: str, **kwargs):
     Raises:
         ValueError: unknown name (the message lists close matches) or a bad setting.
     """
-    constructor = _registry().constructor(name)
-    try:
-        return constructor(**kwargs)
-    except TypeError as error:
-        raise ValueError(f"bad settings for task {name!r}: {error}") from None
+    registry = _registry()
+    registry.check_settings(name, kwargs)  # a TypeError while building is the task's own bug
+    return registry.constructor(name)(**kwargs)
 
 
 def load(name: str, seed: int | None = None, **kwargs) -> "composer.Environment":

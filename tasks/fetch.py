@@ -398,21 +398,21 @@ def _make(workspace, defaults, kwargs):
     return FetchTask(workspace, **config)
 
 
-@registry.register("fetch_reach", "fetch")
+@registry.register("fetch_reach", "fetch", settings=FetchTask)
 def fetch_reach(**kwargs) -> FetchTask:
     """Move the grip to a point in the air (10-D observation)."""
     defaults = dict(has_object=False, block_gripper=True, target_in_the_air=True)
     return _make(HIGH_WORKSPACE, defaults, kwargs)
 
 
-@registry.register("fetch_push", "fetch", "object")
+@registry.register("fetch_push", "fetch", "object", settings=FetchTask)
 def fetch_push(**kwargs) -> FetchTask:
     """Push a block to a goal on the table with closed fingers."""
     defaults = dict(has_object=True, block_gripper=True, target_in_the_air=False)
     return _make(PUSH_WORKSPACE, defaults, kwargs)
 
 
-@registry.register("fetch_slide", "fetch", "object")
+@registry.register("fetch_slide", "fetch", "object", settings=FetchTask)
 def fetch_slide(**kwargs) -> FetchTask:
     """Hit a puck so it slides to a goal beyond the arm's reach on a low-friction table."""
     defaults = dict(
@@ -430,7 +430,7 @@ def fetch_slide(**kwargs) -> FetchTask:
     return _make(SLIDE_WORKSPACE, config, {})
 
 
-@registry.register("fetch_pick_and_place", "fetch", "object")
+@registry.register("fetch_pick_and_place", "fetch", "object", settings=FetchTask)
 def fetch_pick_and_place(**kwargs) -> FetchTask:
     """Grasp a block and carry it to a goal on the table or up to 45 cm above it."""
     defaults = dict(has_object=True, block_gripper=False, target_in_the_air=True)

@@ -507,6 +507,6 @@ _VARIANTS = {
 registry.register("hand_reach", "hand", "reach")(HandReachTask)
 
 for _name, _args in _VARIANTS.items():
-    registry.register(_name, "hand", "manipulate")(
+    registry.register(_name, "hand", "manipulate", settings=HandManipulateTask)(
         lambda _args=_args, **kwargs: _manipulate(*_args, **kwargs)
     )

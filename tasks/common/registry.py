@@ -1,19 +1,24 @@
 """Registry of task constructors: names, tags and `load` with helpful errors."""
 
 import difflib
+import inspect
 from collections.abc import Callable
 
 _CONSTRUCTORS: dict[str, Callable] = {}
+_SETTINGS: dict[str, Callable] = {}
 _TAGS: dict[str, set[str]] = {}
 
 
-def register(name: str, *tags: str):
-    """Decorator registering a zero-argument-capable task constructor under `name`."""
+def register(name: str, *tags: str, settings: Callable | None = None):
+    """Decorator registering a zero-argument-capable task constructor under `name`;
+    `settings` is the callable whose keyword parameters are the task's settings (the task
+    class a constructor of `**kwargs` passes them to; default: the constructor itself)."""
 
     def decorator(constructor: Callable) -> Callable:
         if name in _CONSTRUCTORS:
             raise ValueError(f"task {name!r} is registered twice")
         _CONSTRUCTORS[name] = constructor
+        _SETTINGS[name] = settings or constructor
         for tag in tags:
             _TAGS.setdefault(tag, set()).add(name)
         return constructor
@@ -56,3 +61,20 @@ def constructor(name: str) -> Callable:
         raise ValueError(
             f"unknown task {name!r}.{hint} Registered tasks: {', '.join(_CONSTRUCTORS)}"
         ) from None
+
+
+def check_settings(name: str, settings: dict) -> None:
+    """Raises ValueError naming the settings task `name` does not take (before it is built, so
+    that a TypeError raised while building is the task's own, not reported as a bad name)."""
+    constructor(name)
+    parameters = inspect.signature(_SETTINGS[name]).parameters.values()
+    if any(p.kind is p.VAR_KEYWORD for p in parameters):
+        return
+    keyword = (inspect.Parameter.KEYWORD_ONLY, inspect.Parameter.POSITIONAL_OR_KEYWORD)
+    known = [p.name for p in parameters if p.kind in keyword and p.default is not p.empty]
+    unknown = sorted(set(settings) - set(known))
+    if unknown:
+        raise ValueError(
+            f"bad settings for task {name!r}: unknown {', '.join(map(repr, unknown))}; "
+            f"it takes {', '.join(known)}"
+        )

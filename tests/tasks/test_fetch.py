@@ -178,6 +178,9 @@ def test_bad_settings_raise_clear_errors():
         tasks.load("fetch_push", no_such_setting=1)
     with pytest.raises(ValueError, match="prop"):
         tasks.load("fetch_reach", prop=PrimitiveProp("sphere", [0.02], 1.0))
+    # A TypeError raised inside a task is its own bug, not reported as bad settings.
+    with pytest.raises(TypeError, match="not supported between"):
+        tasks.load("fetch_push", distance_threshold="0.05")
 
 
 @pytest.mark.parametrize(

@@ -87,11 +87,13 @@ def summarize(
     return row
 
 
-def markdown(rows, thresholds=(0.5, 0.9)) -> str:
+def markdown(rows, thresholds=(0.5, 0.9), seconds: bool = False) -> str:
+    """The rows as a Markdown table; `seconds`: wall-clock in seconds, not minutes."""
+    unit, scale = ("seconds", 60.0) if seconds else ("minutes", 1.0)
     header = "| run | seeds | best eval success | final |"
     rule = "|---|---|---|---|"
     for threshold in thresholds:
-        header += f" steps to {threshold} | minutes to {threshold} |"
+        header += f" steps to {threshold} | {unit} to {threshold} |"
         rule += "---|---|"
     lines = [header, rule]
     for row in rows:
@@ -103,8 +105,8 @@ def markdown(rows, thresholds=(0.5, 0.9)) -> str:
             missed = row[f"missed_{threshold}"]
             suffix = f" ({missed} seed(s) not reached)" if missed else ""
             steps = _spread(row[f"steps_to_{threshold}"], _steps)
-            minutes = _spread(row[f"minutes_to_{threshold}"], lambda v: f"{v:.1f}")
-            line += f" {steps}{suffix} | {minutes} |"
+            clock = _spread(row[f"minutes_to_{threshold}"], lambda v: f"{v * scale:.1f}")
+            line += f" {steps}{suffix} | {clock} |"
         lines.append(line)
     return "\n".join(lines)
 
@@ -119,11 +121,13 @@ class SummarizeConfig:
     """Evaluation-success thresholds to time."""
     max_steps: int | None = None
     """Ignore evaluations after this many env steps (one budget for every run)."""
+    seconds: bool = False
+    """Wall-clock to each threshold in seconds instead of minutes (short runs: fetch_reach)."""
 
 
 def main(config: SummarizeConfig) -> str:
     rows = [summarize(p, config.thresholds, config.max_steps) for p in config.paths]
-    table = markdown(rows, config.thresholds)
+    table = markdown(rows, config.thresholds, config.seconds)
     print(table)
     return table
 

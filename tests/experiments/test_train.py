@@ -66,6 +66,11 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert out.stat().st_size > 1000
     table = summarize.main(summarize.SummarizeConfig(paths=(run.parent,), thresholds=(0.0,)))
     assert "| 1 |" in table  # one seed
+    minutes = summarize.summarize(run.parent, thresholds=(0.0,))["minutes_to_0.0"][0]
+    in_seconds = summarize.main(
+        summarize.SummarizeConfig(paths=(run.parent,), thresholds=(0.0,), seconds=True)
+    )
+    assert "seconds to 0.0" in in_seconds and f"| {60 * minutes:.1f} |" in in_seconds
     # A budget cuts the run: only the first of its 3 evaluations (200 env steps each) counts.
     full, cut = summarize.summarize(run.parent), summarize.summarize(run.parent, max_steps=250)
     assert (full["steps"], cut["steps"]) == ([600], [200])

@@ -28,6 +28,8 @@ class CVAEStudyConfig(grid.RayOptions):
 
     task: str = "fetch_push"
     """Task to train."""
+    # `published`, not `fast`: every kept result of this study (and the CVAEs the transfer
+    # arms carry) is on the published schedule, and a rerun with the defaults regenerates them.
     preset: presets.PresetName = "published"
     seeds: tuple[int, ...] = (0, 1, 2)
     """Seeds of every variant."""

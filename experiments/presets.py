@@ -7,8 +7,10 @@ normaliser, action L2, Polyak 0.95 stay as published):
 - `published`: the 19-worker-equivalent schedule the studies have used (38 episodes and 40 SGD
   steps of batch 1024 per cycle, 256 x 3 networks, 50 evaluation episodes after each epoch of
   the task's published number of cycles);
-- `fast`: the winner of the measured frontier (`experiments.recipe_sweep`, README "A faster
-  recipe").
+- `fast`: the fastest point of the measured frontier on fetch_push (`experiments.recipe_sweep`,
+  3 seeds, README "Toward a faster recipe"): the published schedule with 128 x 3 networks, 0.9
+  in 6.3 [4.6, 6.7] minutes against the published recipe's 8.8 [8.0, 10.2] in the same
+  sessions (1.4 x; the goal of 2 x is not met), at 1.33M [1.04M, 1.47M] steps instead of 950k.
 
 `apply(config, name)` sets a recipe's values on a `TrainConfig` (the sizes go to `agent`) or a
 study config (fields of the same names); `experiments.cli.run` applies `--preset NAME` before it
@@ -64,6 +66,14 @@ PRESETS: dict[str, Recipe] = {
         batch_size=1024,
         n_batches=40,
         hidden_sizes=(256, 256, 256),
+        eval_episodes=50,
+        cycles_per_epoch=None,
+    ),
+    "fast": Recipe(
+        num_envs=38,
+        batch_size=1024,
+        n_batches=40,
+        hidden_sizes=(128, 128, 128),
         eval_episodes=50,
         cycles_per_epoch=None,
     ),

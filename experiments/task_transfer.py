@@ -46,7 +46,7 @@ class TaskTransferConfig(grid.RayOptions):
     """The task learnt first."""
     target: str = "hand_egg_rotate"
     """The task learnt with what the source gave."""
-    preset: presets.PresetName = "published"
+    preset: presets.PresetName = "fast"
     learner: Literal["ddpg", "sac"] = "ddpg"
     """The learner of every run; SAC's runs live in `task_transfer_sac/` and
     `task_transfer_source_sac/`."""
@@ -67,7 +67,7 @@ class TaskTransferConfig(grid.RayOptions):
     """SGD batch size."""
     n_batches: int = 40
     """SGD steps per cycle."""
-    hidden_sizes: tuple[int, ...] = (256, 256, 256)
+    hidden_sizes: tuple[int, ...] = (128, 128, 128)
     """Hidden widths of the actor and the critic."""
     eval_episodes: int = 50
     """Evaluation episodes per epoch."""

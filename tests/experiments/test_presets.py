@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from experiments import cli, cvae_study, goal_transfer, presets, recipe_sweep
+from experiments import cli, cvae_study, goal_transfer, presets, recipe_sweep, task_transfer
 from experiments import train as train_module
 from experiments.config import TrainConfig
 
@@ -54,6 +54,15 @@ def test_the_studies_take_presets_and_their_defaults_are_one():
     transfer = cli.run(lambda c: c, goal_transfer.GoalTransferConfig, ["--preset", "published"])
     schedule = dataclasses.replace(transfer, task="fetch_push").schedule()
     assert (schedule["num_envs"], schedule["n_batches"]) == (38, 40)
+    assert schedule["hidden_sizes"] == (256, 256, 256)
+    # The cross-task study's defaults, and the multi-goal study's on the object tasks, are fast.
+    cross = task_transfer.TaskTransferConfig()
+    assert cross.preset == "fast" and presets.apply(cross, "fast") == cross
+    fast = presets.get("fast")
+    schedule = goal_transfer.GoalTransferConfig(task="fetch_push").schedule()
+    assert {k: schedule[k] for k in ("num_envs", "batch_size", "n_batches", "hidden_sizes")} == {
+        k: getattr(fast, k) for k in ("num_envs", "batch_size", "n_batches", "hidden_sizes")
+    }
 
 
 def test_unknown_preset_is_one_clear_line(capsys):

@@ -5,11 +5,13 @@
 The rl-zoo FetchReach settings (rl-baselines3-zoo `hyperparams/sac.yml` and `tqc.yml`,
 FetchReach: buffer 1e6, batch 256, gamma 0.95, learning rate 1e-3, `ent_coef="auto"`, 1000
 learning starts, HER `future` with 4 sampled goals; TQC with 2 x 64 networks and one
-critic; SB3's defaults otherwise). Every `--eval-every` training steps the deterministic policy is
-evaluated on `--eval-episodes` episodes (final-step success, as our runs) and one line is
-written to `metrics.jsonl`, with `wall_clock` counting training time only (evaluation
-excluded, as in our runs), so `experiments.summarize` and `experiments.plot` read it like
-any other run. Needs stable-baselines3 (and sb3-contrib for TQC) in the environment; it is
+critic, sb3-contrib's `TimeFeatureWrapper` and `VecNormalize` observations, as `tqc.yml` sets
+(`env_wrapper`, `normalize: True`); SB3's defaults otherwise). Every `--eval-every` training
+steps the deterministic policy is evaluated on `--eval-episodes` episodes (final-step success,
+as our runs) and one line is written to `metrics.jsonl`, with `wall_clock` counting training
+time only (evaluation excluded, as in our runs), so `experiments.summarize` and
+`experiments.plot` read it like any other run. Needs stable-baselines3 (and sb3-contrib for
+TQC) in the environment; it is
 not one of cvae-her's dependencies.
 """
 
@@ -61,6 +63,28 @@ ZOO = {
     "sac": _SAC_ZOO,
     "tqc": {**_SAC_ZOO, "policy_kwargs": dict(net_arch=[64, 64], n_critics=1)},
 }
+# The zoo's environment settings: a time feature in the observation, observations normalised
+# by running statistics (VecNormalize with the algorithm's gamma; HER stores and relabels the
+# unnormalised observations).
+ZOO_ENV = {
+    "sac": dict(time_feature=False, normalize=False),
+    "tqc": dict(time_feature=True, normalize=True),
+}
+
+
+def _envs(config: SB3Config, env, eval_env):
+    """(training env, evaluation env, obs -> the policy's input) with the zoo's wrappers."""
+    wrap = ZOO_ENV[config.algorithm]
+    if wrap["time_feature"]:
+        from sb3_contrib.common.wrappers import TimeFeatureWrapper
+
+        env, eval_env = TimeFeatureWrapper(env), TimeFeatureWrapper(eval_env)
+    if not wrap["normalize"]:
+        return env, eval_env, lambda observation: observation
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    train_env = VecNormalize(DummyVecEnv([lambda: env]), gamma=ZOO[config.algorithm]["gamma"])
+    return train_env, eval_env, train_env.normalize_obs
 
 
 def _model(config: SB3Config, env):
@@ -81,14 +105,15 @@ def _model(config: SB3Config, env):
     )
 
 
-def evaluate(model, env, episodes: int) -> float:
-    """Final-step success of the deterministic policy over `episodes` episodes."""
+def evaluate(model, env, episodes: int, prepare=lambda observation: observation) -> float:
+    """Final-step success of the deterministic policy over `episodes` episodes; `prepare`
+    maps an observation to the policy's input (the training statistics' normalisation)."""
     successes = []
     for _ in range(episodes):
         observation, info = env.reset()
         done = False
         while not done:
-            action, _ = model.predict(observation, deterministic=True)
+            action, _ = model.predict(prepare(observation), deterministic=True)
             observation, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
         successes.append(float(info["is_success"]))
@@ -108,10 +133,11 @@ def main(config: SB3Config) -> dict:
     env, eval_env = GymGoalEnv(config.task), GymGoalEnv(config.task)
     env.reset(seed=config.seed)
     eval_env.reset(seed=config.seed + 100_003)
+    env, eval_env, prepare = _envs(config, env, eval_env)
     model = _model(config, env)
     io.open_run_dir(run_dir, start)
     settings = {**dataclasses.asdict(config), "run_root": str(config.run_root)}
-    settings["sb3"] = dict(ZOO[config.algorithm])
+    settings["sb3"] = dict(ZOO[config.algorithm], env=ZOO_ENV[config.algorithm])
     io.write_text_atomic(run_dir / "config.json", json.dumps(settings, indent=2))
     log = io.MetricsLog(run_dir / "metrics.jsonl")
     log.truncate([])
@@ -121,7 +147,7 @@ def main(config: SB3Config) -> dict:
         model.learn(config.eval_every, reset_num_timesteps=False, progress_bar=False)
         elapsed += time.perf_counter() - begin
         trained += config.eval_every
-        success = evaluate(model, eval_env, config.eval_episodes)
+        success = evaluate(model, eval_env, config.eval_episodes, prepare)
         log.write(
             {
                 "epoch": epoch,

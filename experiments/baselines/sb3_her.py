@@ -11,8 +11,7 @@ steps the deterministic policy is evaluated on `--eval-episodes` episodes (final
 as our runs) and one line is written to `metrics.jsonl`, with `wall_clock` counting training
 time only (evaluation excluded, as in our runs), so `experiments.summarize` and
 `experiments.plot` read it like any other run. Needs stable-baselines3 (and sb3-contrib for
-TQC) in the environment; it is
-not one of cvae-her's dependencies.
+TQC) in the environment; it is not one of cvae-her's dependencies.
 """
 
 import dataclasses

@@ -52,15 +52,14 @@ SCHEDULES = {
         hidden_sizes=(256, 256, 256),
         eval_episodes=20,
     ),
-    # The object tasks: 12 epochs of the `fast` preset (`experiments.presets`).
+    # The object tasks: 12 epochs of 50 cycles of the `fast` preset (`experiments.presets`).
     "default": dict(
         epochs=12,
         cycles_per_epoch=50,
-        num_envs=38,
-        batch_size=1024,
-        n_batches=40,
-        hidden_sizes=(128, 128, 128),
-        eval_episodes=50,
+        **{
+            name: getattr(presets.get("fast"), name)
+            for name in ("num_envs", "batch_size", "n_batches", "hidden_sizes", "eval_episodes")
+        },
     ),
 }
 THRESHOLDS = {"fetch_reach": (0.9, 1.0), "default": (0.5, 0.9)}

@@ -69,15 +69,8 @@ PRESETS: dict[str, Recipe] = {
         eval_episodes=50,
         cycles_per_epoch=None,
     ),
-    "fast": Recipe(
-        num_envs=38,
-        batch_size=1024,
-        n_batches=40,
-        hidden_sizes=(128, 128, 128),
-        eval_episodes=50,
-        cycles_per_epoch=None,
-    ),
 }
+PRESETS["fast"] = dataclasses.replace(PRESETS["published"], hidden_sizes=(128, 128, 128))
 NAMES = tuple(PRESETS)
 AGENT_FIELDS = ("batch_size", "n_batches", "hidden_sizes")
 

@@ -64,6 +64,9 @@ class CVAEStudyConfig(grid.RayOptions):
     """Samples of the KL estimate (8: half the CVAE default, for the study's time budget)."""
     q_filter: bool = False
     """Q-filter the KL of the KL variants (`--agent.cvae.q-filter`); runs named `..._qfilter`."""
+    kl_min_std: float = CVAEConfig.kl_min_std
+    """Floor of the moment-matched CVAE std of the KL variants (`--agent.cvae.kl-min-std`);
+    other than the default, the runs are named `..._klstd<X>`."""
     cvae_data: Literal["unmet_then_reached", "reached", "all_weighted"] = "unmet_then_reached"
     """What the CVAE learns from (`--agent.cvae.data`); `reached` (the setting before the
     default filter existed) names the runs `..._reached`; `all_weighted` (every transition
@@ -105,6 +108,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         objective="iwae" if study.cvae_data == "all_weighted" else "elbo",
         weight_temperature=study.weight_temperature,
         q_filter=study.q_filter and variant in ("kl", "both"),
+        kl_min_std=study.kl_min_std,
         kl_target=study.kl_target if variant in ("kl", "both") else None,
         init_from=(study.cvae_from,) if study.cvae_from and variant != "vanilla" else (),
         frozen=study.freeze_cvae and study.cvae_from is not None and variant != "vanilla",
@@ -116,6 +120,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix += f"_kltarget{study.kl_target:g}"
     if study.q_filter and variant in ("kl", "both"):
         suffix += "_qfilter"
+    if study.kl_min_std != CVAEConfig.kl_min_std and variant in ("kl", "both"):
+        suffix += f"_klstd{study.kl_min_std:g}"
     if study.cvae_data != "unmet_then_reached" and variant != "vanilla":
         suffix += f"_{study.cvae_data}"
     if study.reward_type != "sparse":

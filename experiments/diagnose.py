@@ -6,7 +6,8 @@ Prints, on `--batch-size` transitions sampled from the run's replay (in `latest.
 run's own relabelling: the share of actions at the actor's bounds per dimension (a saturated
 tanh passes no gradient back), and, for a run with a CVAE, the moment-matched policy KL to it,
 the part of that KL the actor's mean cannot remove (pi~'s fixed std against the CVAE's
-spread), and the CVAE's per-dimension spread. Per action dimension it also sets the two pulls
+spread), and the CVAE's per-dimension spread (median, and the share of states where it is
+below 0.01: samples clipped at a bound). Per action dimension it also sets the two pulls
 on the actor's action side by side: the critic's (median |dQ/da|, what the DPG loss follows)
 and the KL term's (median alpha * |d KL / d mu|, alpha the run's weight at the checkpoint; 0 for
 a passive CVAE), with the actor's and the CVAE's mean actions. `--checkpoint best.npz` takes
@@ -125,17 +126,22 @@ def main(config: DiagnoseConfig) -> dict:
         )
 
         def policy_kl(mean):
-            return cvae_losses.moment_matched_kl(mean, cvae_config.policy_std, samples)
+            return cvae_losses.moment_matched_kl(
+                mean, cvae_config.policy_std, samples, min_std=cvae_config.kl_min_std
+            )
 
         kl = policy_kl(action)
         kl_pull = np.asarray(jax.grad(lambda mean: jnp.sum(policy_kl(mean)))(jnp.asarray(action)))
         alpha = float(kl_weight(agent_config, state)) if cvae_config.kl_weight > 0 else 0.0
         floor = policy_kl(samples.mean(0))
+        spread = np.asarray(samples.std(0))
         report.update(
             {
                 "policy_kl": _quantiles(kl),
                 "policy_kl_floor": _quantiles(floor),
-                "cvae_std_median": np.median(np.asarray(samples.std(0)), 0).round(4).tolist(),
+                "cvae_std_median": np.median(spread, 0).round(4).tolist(),
+                # Share of states whose CVAE spread has collapsed (clipped samples at a bound).
+                "cvae_std_below_0.01": (spread < 0.01).mean(0).round(3).tolist(),
                 "cvae_mean": np.asarray(samples.mean(0)).mean(0).round(4).tolist(),
                 "kl_weight": alpha,
                 "kl_pull_median": np.median(alpha * np.abs(kl_pull), 0).round(5).tolist(),

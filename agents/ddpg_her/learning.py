@@ -149,7 +149,9 @@ def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key):
     std = cvae_config.policy_std
     if cvae_config.kl_estimator == "moment":
         samples = cvae.sample(cvae_params, condition, key, cvae_config.kl_samples)
-        return cvae_losses.moment_matched_kl(policy_mean, std, samples)
+        return cvae_losses.moment_matched_kl(
+            policy_mean, std, samples, min_std=cvae_config.kl_min_std
+        )
 
     def log_prob(actions, sample_key):
         return cvae.log_prob(cvae_params, condition, actions, sample_key)

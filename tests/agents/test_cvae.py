@@ -100,6 +100,22 @@ def test_kl_estimators_agree_with_the_closed_form():
     np.testing.assert_allclose(monte_carlo, exact, rtol=0.05, atol=0.1)
 
 
+def test_kl_min_std_bounds_the_pull_of_a_prior_collapsed_at_the_action_bound():
+    # Every sample clipped to +1 (a decoder whose mean sits at the bound): zero spread.
+    samples = jnp.ones((8, 4, 2))
+    mean = jnp.full((4, 2), 0.5)
+
+    def pull(min_std):
+        grad = jax.grad(lambda m: jnp.sum(losses.moment_matched_kl(m, 0.2, samples, min_std)))
+        return np.asarray(grad(mean))
+
+    # d/dmu of (mu - 1)^2 / (2 std^2) = (mu - 1) / std^2.
+    np.testing.assert_allclose(pull(1e-3), -0.5 / 1e-6, rtol=1e-4)
+    np.testing.assert_allclose(pull(0.2), -0.5 / 0.04, rtol=1e-4)
+    with pytest.raises(ValueError, match="kl_min_std"):
+        CVAEConfig(enabled=True, kl_min_std=0.0).validate()
+
+
 def test_kl_gradient_moves_the_policy_toward_the_cvae_mode():
     def unimodal(rng, size=256):
         condition = rng.uniform(-1, 1, (size, 1)).astype(np.float32)

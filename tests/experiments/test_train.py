@@ -332,6 +332,10 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     assert named.experiment == "cvae_kl_qfilter_reached"
     assert named.agent.cvae.data == "reached" and named.agent.cvae.q_filter
     assert not cvae_study.variant_config(old_filter, "variance", 0).agent.cvae.q_filter
+    floored = cvae_study.CVAEStudyConfig(kl_min_std=0.2)
+    assert cvae_study.variant_config(floored, "kl", 0).experiment == "cvae_kl_klstd0.2"
+    assert cvae_study.variant_config(floored, "kl", 0).agent.cvae.kl_min_std == 0.2
+    assert cvae_study.variant_config(floored, "variance", 0).experiment == "cvae_variance"
     dense = cvae_study.CVAEStudyConfig(cvae_data="all_weighted", reward_type="dense")
     weighted = cvae_study.variant_config(dense, "variance", 2)
     assert weighted.experiment == "cvae_variance_all_weighted_dense"

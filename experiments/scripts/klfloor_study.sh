@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Issue "multi-goal transfer study", part 2, continued: the saturation's cause. The KL's
+# moment-matched CVAE Gaussian takes the spread of samples clipped to the action range; where
+# the decoder's mean sits at a bound (the gripper held shut) the samples are all the bound and
+# the spread collapses to the 1e-3 floor, so the pull on mu is (mu - m) / std^2, up to 10^6 per
+# unit. This reruns the failing setting (KL alpha 0.05 toward the frozen left-quarter CVAE of
+# qfilter_study.sh, 12 epochs, no Q-filter) with the floor at pi~'s own std,
+# `--kl-min-std 0.2`. Needs qfilter_study.sh's source run; resumable: rerun the same command.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+PY=${PY:-.venv/bin/python}
+source=runs/fetch_pick_and_place/cvae_only_left/seed_0
+if [ ! -f "$source/checkpoints/cvae.npz" ]; then
+  echo "no source CVAE at $source: run experiments/scripts/qfilter_study.sh first" >&2
+  exit 1
+fi
+for seed in ${SEEDS:-0 1 2}; do
+  $PY -m experiments.cvae_study --preset published --task fetch_pick_and_place --variants kl \
+    --seeds "$seed" --epochs 12 --cvae-from "$source" --freeze-cvae --tag from_left14 \
+    --no-q-filter --kl-min-std "${MIN_STD:-0.2}"
+  $PY -m experiments.keep \
+    "runs/fetch_pick_and_place/cvae_kl_transfer_frozen_klstd${MIN_STD:-0.2}_from_left14/seed_${seed}"
+done

@@ -424,6 +424,11 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     start = time.perf_counter()
     outputs = finish_run(config, agent, state)
     outputs["finish_seconds"] = time.perf_counter() - start
+    video_seconds = outputs.get("video_seconds", 0.0)
+    print(
+        f"finish: {outputs['finish_seconds']:.1f}s (video {video_seconds:.1f}s, plot and CVAE "
+        f"{outputs['finish_seconds'] - video_seconds:.1f}s)"
+    )
     return {
         "run_dir": str(run_dir),
         "final_eval_success": record.get("eval/success_rate"),
@@ -570,6 +575,7 @@ def finish_run(config: TrainConfig, agent: Agent, state) -> dict:
     if config.video:
         from experiments import render
 
+        video_start = time.perf_counter()
         video = config.run_dir / "final_policy.mp4"
         render_config = render.RenderConfig(
             task=config.task,
@@ -584,6 +590,7 @@ def finish_run(config: TrainConfig, agent: Agent, state) -> dict:
         render.write_png(video.with_suffix(".png"), frames[len(frames) // 2])
         outputs["video"] = str(video)
         outputs["video_success"] = successes
+        outputs["video_seconds"] = time.perf_counter() - video_start
     return outputs
 
 

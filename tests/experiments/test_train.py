@@ -49,6 +49,8 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert (run / "checkpoints" / "best.npz").exists()
     assert (run / "success_rate.png").stat().st_size > 1000
     assert (run / "final_policy.mp4").stat().st_size > 1000
+    # The time after the last epoch: the video's share of it measured apart.
+    assert 0 < summary["video_seconds"] <= summary["finish_seconds"]
     assert summary["trace_counts"]["train_cycle"] == 1
     # evaluate and plot read the run.
     result = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))

@@ -52,9 +52,12 @@ SCHEDULES = {
         hidden_sizes=(256, 256, 256),
         eval_episodes=20,
     ),
-    # The object tasks: 12 epochs of 50 cycles of the `fast` preset (`experiments.presets`).
+    # The object tasks: 16 epochs of 50 cycles (1.52M steps) of the `fast` preset
+    # (`experiments.presets`). 12 were too few for a quadrant of pick-and-place learnt from
+    # scratch: the left-quarter source reached 0.56 at 1.14M steps with 256 x 3 networks, and
+    # 128 x 3 ones need about a third more steps (the recipe sweep).
     "default": dict(
-        epochs=12,
+        epochs=16,
         cycles_per_epoch=50,
         **{
             name: getattr(presets.get("fast"), name)
@@ -80,7 +83,7 @@ class GoalTransferConfig(grid.RayOptions):
     conditions: tuple[Condition, ...] = tuple(CONDITIONS)  # type: ignore[assignment]
     """Which of (a)-(e) to run."""
     epochs: int | None = None
-    """Epochs per setting (fetch_reach 15 x 200 steps; object tasks 12 x 95,000)."""
+    """Epochs per setting (fetch_reach 15 x 200 steps; object tasks 16 x 95,000)."""
     cycles_per_epoch: int | None = None
     """Training cycles between evaluations (fetch_reach 2; object tasks the published 50)."""
     num_envs: int | None = None

@@ -5,7 +5,9 @@
 # the spread collapses to the 1e-3 floor, so the pull on mu is (mu - m) / std^2, up to 10^6 per
 # unit. This reruns the failing setting (KL alpha 0.05 toward the frozen left-quarter CVAE of
 # qfilter_study.sh, 12 epochs, no Q-filter) with the floor at pi~'s own std,
-# `--kl-min-std 0.2`. Needs qfilter_study.sh's source run; resumable: rerun the same command.
+# `--kl-min-std 0.2`, and, as its control on the same source run, the 1e-3 floor (tag
+# `from_left14b`: the `from_left14` runs of qfilter_study.sh may have had another remake of
+# the source). Needs qfilter_study.sh's source run; resumable: rerun the same command.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
@@ -20,4 +22,8 @@ for seed in ${SEEDS:-0 1 2}; do
     --no-q-filter --kl-min-std "${MIN_STD:-0.2}"
   $PY -m experiments.keep \
     "runs/fetch_pick_and_place/cvae_kl_transfer_frozen_klstd${MIN_STD:-0.2}_from_left14/seed_${seed}"
+  $PY -m experiments.cvae_study --preset published --task fetch_pick_and_place --variants kl \
+    --seeds "$seed" --epochs 12 --cvae-from "$source" --freeze-cvae --tag from_left14b \
+    --no-q-filter
+  $PY -m experiments.keep "runs/fetch_pick_and_place/cvae_kl_transfer_frozen_from_left14b/seed_${seed}"
 done

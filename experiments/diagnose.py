@@ -6,12 +6,13 @@ Prints, on `--batch-size` transitions sampled from the run's replay (in `latest.
 run's own relabelling: the share of actions at the actor's bounds per dimension (a saturated
 tanh passes no gradient back), and, for a run with a CVAE, the moment-matched policy KL to it,
 the part of that KL the actor's mean cannot remove (pi~'s fixed std against the CVAE's
-spread), and the CVAE's per-dimension spread (median, and the share of states where it is
-below 0.01: samples clipped at a bound). Per action dimension it also sets the two pulls
-on the actor's action side by side: the critic's (median |dQ/da|, what the DPG loss follows)
-and the KL term's (median alpha * |d KL / d mu|, alpha the run's weight at the checkpoint; 0 for
-a passive CVAE), with the actor's and the CVAE's mean actions. `--checkpoint best.npz` takes
-the parameters from another checkpoint of the run (the replay still comes from `latest.npz`).
+spread), and the CVAE's per-dimension spread (median, and the shares of states where it is
+below 0.01, samples clipped at a bound, and below pi~'s std). Per action dimension it also
+sets the two pulls on the actor's action side by side: the critic's (median |dQ/da|, what the
+DPG loss follows) and the KL term's (median alpha * |d KL / d mu|, alpha the run's weight at
+the checkpoint; 0 for a passive CVAE), with the actor's and the CVAE's mean actions.
+`--checkpoint best.npz` takes the parameters from another checkpoint of the run (the replay
+still comes from `latest.npz`).
 """
 
 import dataclasses
@@ -142,6 +143,11 @@ def main(config: DiagnoseConfig) -> dict:
                 "cvae_std_median": np.median(spread, 0).round(4).tolist(),
                 # Share of states whose CVAE spread has collapsed (clipped samples at a bound).
                 "cvae_std_below_0.01": (spread < 0.01).mean(0).round(3).tolist(),
+                # ... and below pi~'s own std (where a `kl_min_std` of policy_std binds).
+                "cvae_std_below_policy_std": (spread < cvae_config.policy_std)
+                .mean(0)
+                .round(3)
+                .tolist(),
                 "cvae_mean": np.asarray(samples.mean(0)).mean(0).round(4).tolist(),
                 "kl_weight": alpha,
                 "kl_pull_median": np.median(alpha * np.abs(kl_pull), 0).round(5).tolist(),

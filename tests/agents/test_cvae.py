@@ -310,6 +310,9 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     assert len(report["critic_pull_median"]) == 4 and max(report["critic_pull_median"]) > 0
     assert report["kl_weight"] == 0.0 and report["kl_pull_median"] == [0.0] * 4
     assert len(report["actor_mean"]) == len(report["cvae_mean"]) == 4
+    # Shares of states of collapsed / narrower-than-pi~ spread: nested, per dimension.
+    for tight, loose in zip(report["cvae_std_below_0.01"], report["cvae_std_below_policy_std"]):
+        assert 0.0 <= tight <= loose <= 1.0
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
     frozen = dataclasses.replace(

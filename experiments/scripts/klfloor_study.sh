@@ -7,7 +7,9 @@
 # qfilter_study.sh, 12 epochs, no Q-filter) with the floor at pi~'s own std,
 # `--kl-min-std 0.2`, and, as its control on the same source run, the 1e-3 floor (tag
 # `from_left14b`: the `from_left14` runs of qfilter_study.sh may have had another remake of
-# the source). Needs qfilter_study.sh's source run; resumable: rerun the same command.
+# the source). The kept controls ran CONTROL_EPOCHS=6 (the saturation came in the first two
+# epochs; a longer budget did not fit the session). Needs qfilter_study.sh's source run;
+# resumable: rerun the same command (a larger CONTROL_EPOCHS extends the kept controls).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
@@ -23,7 +25,7 @@ for seed in ${SEEDS:-0 1 2}; do
   $PY -m experiments.keep \
     "runs/fetch_pick_and_place/cvae_kl_transfer_frozen_klstd${MIN_STD:-0.2}_from_left14/seed_${seed}"
   $PY -m experiments.cvae_study --preset published --task fetch_pick_and_place --variants kl \
-    --seeds "$seed" --epochs 12 --cvae-from "$source" --freeze-cvae --tag from_left14b \
-    --no-q-filter
+    --seeds "$seed" --epochs "${CONTROL_EPOCHS:-12}" --cvae-from "$source" --freeze-cvae \
+    --tag from_left14b --no-q-filter
   $PY -m experiments.keep "runs/fetch_pick_and_place/cvae_kl_transfer_frozen_from_left14b/seed_${seed}"
 done

@@ -31,9 +31,8 @@ from typing import Literal
 
 import numpy as np
 
-from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
-from experiments import cli, grid, io, presets, summarize
+from experiments import cli, grid, guidance, io, presets, summarize
 from experiments.config import TrainConfig, env_kwargs
 
 Condition = Literal["scratch", "best_earlier", "cvae", "both", "no_her"]
@@ -70,7 +69,7 @@ STANDARD_EVAL = "standard_eval.json"
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class GoalTransferConfig(grid.RayOptions):
+class GoalTransferConfig(grid.RayOptions, guidance.GuidanceOptions):
     """The study's grid and its shared settings (None: the task's schedule in SCHEDULES)."""
 
     task: str = "fetch_reach"
@@ -101,14 +100,6 @@ class GoalTransferConfig(grid.RayOptions):
     learner: Literal["ddpg", "sac"] = "ddpg"
     """The learner of every run (`experiments.train --learner`); SAC's study lives in
     `<run-root>/<task>/goal_transfer_sac/`."""
-    guidance: Literal["kl", "variance", "both"] = "kl"
-    """The CVAE guidance of (c) and (d)."""
-    q_filter: bool = True
-    """Q-filter the KL of (c) and (d) (guidance kl or both)."""
-    kl_weight: float = 0.05
-    """alpha of the KL guidance."""
-    kl_samples: int = 8
-    """Samples of the KL estimate."""
     run_root: pathlib.Path = pathlib.Path("runs")
     """Root of the runs."""
     report_only: bool = False
@@ -168,15 +159,8 @@ def run_config(
     """The TrainConfig of one cell of the grid."""
     setting = study.setting_names[index]
     schedule = study.schedule()
-    guided = condition in ("cvae", "both")
-    kl = study.guidance in ("kl", "both")
-    cvae = CVAEConfig(
-        enabled=guided,
-        variance_exploration=guided and study.guidance in ("variance", "both"),
-        kl_weight=study.kl_weight if guided and kl else 0.0,
-        kl_samples=study.kl_samples,
-        q_filter=guided and kl and study.q_filter,
-        init_from=(str(cvae_from),) if guided and cvae_from is not None else (),
+    cvae = study.cvae_config(
+        condition in ("cvae", "both"), (str(cvae_from),) if cvae_from is not None else ()
     )
     agent = DDPGConfig(
         batch_size=schedule["batch_size"],

@@ -30,7 +30,7 @@ from typing import Literal
 import numpy as np
 
 from agents.cvae.config import CVAEConfig
-from experiments import cli, grid, io, plot, presets, summarize
+from experiments import cli, grid, guidance, io, plot, presets, summarize
 from experiments.config import TrainConfig
 
 Condition = Literal["scratch", "policy", "cvae", "both"]
@@ -39,7 +39,7 @@ SOURCE = "task_transfer_source"
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class TaskTransferConfig(grid.RayOptions):
+class TaskTransferConfig(grid.RayOptions, guidance.GuidanceOptions):
     """The study's pair of tasks, its grid and the shared training settings."""
 
     source: str = "hand_block_rotate_z"
@@ -75,14 +75,6 @@ class TaskTransferConfig(grid.RayOptions):
     """Cycles per epoch (None: the task's published number)."""
     stop_at_success: float | None = None
     """Stop a run at this evaluation success (None: every run uses its whole budget)."""
-    guidance: Literal["kl", "variance", "both"] = "kl"
-    """The CVAE guidance of (c) and (d)."""
-    q_filter: bool = True
-    """Q-filter the KL of (c) and (d)."""
-    kl_weight: float = 0.05
-    """alpha of the KL guidance."""
-    kl_samples: int = 8
-    """Samples of the KL estimate."""
     thresholds: tuple[float, float] = (0.5, 0.9)
     """Evaluation success levels the table times (the hand tasks: lower ones)."""
     run_root: pathlib.Path = pathlib.Path("runs")
@@ -128,16 +120,7 @@ def source_config(study: TaskTransferConfig, seed: int) -> TrainConfig:
 
 def condition_config(study: TaskTransferConfig, condition: str, seed: int, source) -> TrainConfig:
     """The TrainConfig of one condition of one seed, carrying from the `source` run."""
-    guided = condition in ("cvae", "both")
-    kl = guided and study.guidance in ("kl", "both")
-    cvae = CVAEConfig(
-        enabled=guided,
-        variance_exploration=guided and study.guidance in ("variance", "both"),
-        kl_weight=study.kl_weight if kl else 0.0,
-        kl_samples=study.kl_samples,
-        q_filter=kl and study.q_filter,
-        init_from=(str(source),) if guided else (),
-    )
+    cvae = study.cvae_config(condition in ("cvae", "both"), (str(source),))
     return _train_config(
         study,
         cvae,

@@ -109,7 +109,8 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
     saved = json.loads((out / "both" / "seed_0" / "config.json").read_text())
     source = str(tmp_path / "fetch_reach" / "task_transfer_source" / "seed_0")
     assert saved["init_from"] == source and saved["agent"]["cvae"]["init_from"] == [source]
-    assert saved["agent"]["cvae"]["q_filter"] and saved["agent"]["cvae"]["kl_weight"] == 0.05
+    guided = saved["agent"]["cvae"]
+    assert not guided["q_filter"] and guided["kl_weight"] == 0.05 and guided["kl_min_std"] == 0.2
     assert "source: fetch_reach" in table and "fetch_push: both" in table
     assert (out / "task_transfer.png").stat().st_size > 1000
     assert len((out / "task_transfer.csv").read_text().splitlines()) == 3

@@ -143,4 +143,12 @@ def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     setting = study.setting_names[1]
     assert config.experiment == f"goal_transfer_sac/both/1_{setting}"
     assert study.study_dir == tmp_path / "fetch_reach" / "goal_transfer_sac"
-    assert config.agent.cvae.q_filter and config.agent.cvae.init_from == (str(tmp_path / "b"),)
+    assert config.agent.cvae.init_from == (str(tmp_path / "b"),)
+    # The guidance the single-setting studies measured best: KL with pi~'s std as the floor.
+    assert config.agent.cvae.kl_min_std == 0.2 and not config.agent.cvae.q_filter
+    assert config.agent.cvae.kl_weight == 0.05
+    reach_grid = dataclasses.replace(study, q_filter=True, kl_min_std=1e-3)  # as it ran
+    as_run = goal_transfer.run_config(reach_grid, "cvae", 1, 0, cvae_from=tmp_path / "b")
+    assert as_run.agent.cvae.q_filter and as_run.agent.cvae.kl_min_std == 1e-3
+    scratch = goal_transfer.run_config(study, "scratch", 1, 0)
+    assert not scratch.agent.cvae.enabled and scratch.agent.cvae.kl_weight == 0.0

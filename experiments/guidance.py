@@ -4,8 +4,8 @@
 The default is what the single-setting studies measured best (README, "The KL's floor"): the KL
 term (alpha 0.05, moment estimate of 8 samples) with the moment-matched CVAE std floored at
 pi~'s own 0.2, and no Q-filter. Toward a strong carried CVAE on fetch_pick_and_place, the
-1e-3 floor saturated the actor (2 of 2 seeds) or left it near the null policy's success, with
-or without the Q-filter; the 0.2 floor learnt (0.78-0.86 by 760k steps).
+1e-3 floor saturated the actor and left it at the null policy's success, with or without the
+Q-filter (2 seeds each); the 0.2 floor learnt (0.5 at 380k steps, 0.90-0.92 at 1.14M).
 """
 
 import dataclasses

@@ -70,9 +70,9 @@ class CVAEConfig:
     """Samples of the KL estimate (CVAE samples or pi~ samples)."""
     kl_min_std: float = 1e-3
     """Floor of the moment-matched Gaussian's per-dimension std (`kl_estimator moment`). The
-    CVAE's samples are clipped to the action range, so where its decoder's mean sits at a
-    bound (a gripper held shut) every sample is the bound and the spread collapses; the KL's
-    pull on mu is (mu - m) / std^2, 10^6 per unit at the 1e-3 floor."""
+    KL's pull on mu is (mu - m) / std^2, so the states where the CVAE is narrow set the actor's
+    direction; toward a strong carried CVAE on pick-and-place, 0.2 (pi~'s own std) kept the
+    actor from saturating where 1e-3 did not (README, "The KL's floor")."""
     policy_std: float = 0.2
     """Std of pi~ = N(mu(s, g), policy_std^2) (default: the exploration noise)."""
     kl_target: float | None = None
@@ -92,8 +92,14 @@ class CVAEConfig:
         """Returns self, or raises ValueError naming the first bad setting."""
         if self.guides and not self.enabled:
             raise ValueError("CVAE guidance needs --agent.cvae.enabled")
-        positive = ("learning_rate", "iwae_samples", "exploration_samples", "kl_samples")
-        for name in positive + ("kl_min_std",):
+        positive = (
+            "learning_rate",
+            "iwae_samples",
+            "exploration_samples",
+            "kl_samples",
+            "kl_min_std",
+        )
+        for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"agent.cvae.{name} must be positive, got {getattr(self, name)}")
         for name in ("beta", "kl_weight", "time_decay", "policy_std"):

@@ -20,14 +20,11 @@ for seed in ${SEEDS:-0 1 2}; do
       e) conditions="no_her" ;;
       *) echo "unknown unit $unit (ab, cd or e)" >&2; exit 2 ;;
     esac
+    # Seed 0 renders the videos of these conditions' last setting, while runs/ has them.
+    video=$([ "$seed" = 0 ] && echo --video || echo --no-video)
     # shellcheck disable=SC2086
     $PY -m experiments.goal_transfer --task "$TASK" --seeds "$seed" --conditions $conditions \
-      --no-video ${EXTRA:-}
+      "$video" ${EXTRA:-}
     $PY -m experiments.keep "runs/$TASK/goal_transfer"
-    if [ "$seed" = 0 ]; then  # the videos of these conditions' last setting, while runs/ has them
-      # shellcheck disable=SC2086
-      $PY -m experiments.goal_transfer --task "$TASK" --seeds 0 --conditions $conditions \
-        --report-only
-    fi
   done
 done

@@ -1,9 +1,8 @@
 #!/usr/bin/env bash
-# Issue "multi-goal transfer study", part 2, continued: the saturation's cause. The KL's
-# moment-matched CVAE Gaussian takes the spread of samples clipped to the action range; where
-# the decoder's mean sits at a bound (the gripper held shut) the samples are all the bound and
-# the spread collapses to the 1e-3 floor, so the pull on mu is (mu - m) / std^2, up to 10^6 per
-# unit. This reruns the failing setting (KL alpha 0.05 toward the frozen left-quarter CVAE of
+# Issue "multi-goal transfer study", part 2, continued: the saturation's cause. The KL's pull
+# on mu is (mu - m) / std^2 with std the spread of the CVAE's samples, floored at 1e-3; where
+# the CVAE is narrow (below pi~'s 0.2 on 8-12 % of states, `experiments.diagnose`) the pull is
+# 1/std^2 per unit and those states set the actor's direction. This reruns the failing setting (KL alpha 0.05 toward the frozen left-quarter CVAE of
 # qfilter_study.sh, 12 epochs, no Q-filter) with the floor at pi~'s own std,
 # `--kl-min-std 0.2`, and, as its control on the same source run, the 1e-3 floor (tag
 # `from_left14b`: the `from_left14` runs of qfilter_study.sh may have had another remake of

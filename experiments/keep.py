@@ -4,16 +4,21 @@ figure: `python -m experiments.keep runs/fetch_reach/goal_transfer`.
 For every run directory below the given paths (a folder holding `metrics.jsonl`), its
 `metrics.jsonl`, `config.json` and evaluation JSONs are copied to the same path below
 `--results` (default `experiments/results/`), relative to `--run-root` (default `runs/`).
-Checkpoints and videos stay behind.
+Checkpoints and videos stay behind. A run that has not finished (its metrics stop before its
+configured last epoch and no budget or success stop was reached, `io.run_finished`) is a run
+still training or one that was killed: it is skipped and named, so the kept results never hold a
+curve cut short as if it were whole; `--partial` keeps it all the same.
 """
 
 import dataclasses
+import json
 import pathlib
 import shutil
+import types
 
 import tyro
 
-from experiments import cli
+from experiments import cli, io
 
 KEPT = ("metrics.jsonl", "config.json", "standard_eval.json", "cvae_policy_eval.json")
 
@@ -28,6 +33,28 @@ class KeepConfig:
     """Root the runs live under; their paths below it are kept."""
     results: pathlib.Path = pathlib.Path("experiments/results")
     """Where kept results live."""
+    partial: bool = False
+    """Keep unfinished runs too (still training, or killed before their last epoch)."""
+
+
+def unfinished(run: pathlib.Path) -> str | None:
+    """Why `run` is not finished ("epoch 3 of 12"), or None when it is (or has no config.json
+    to tell: a run of another tool is kept as it is)."""
+    try:
+        saved = json.loads((run / "config.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    if not isinstance(saved, dict) or not isinstance(saved.get("epochs"), int):
+        return None
+    fields = ("max_env_steps", "max_minutes", "stop_at_success")
+    config = types.SimpleNamespace(run_dir=run, epochs=saved["epochs"])
+    for name in fields:
+        setattr(config, name, saved.get(name))
+    if io.run_finished(config):
+        return None
+    records = io.read_metrics(run)
+    done = records[-1]["epoch"] + 1 if records else 0
+    return f"{done} of {saved['epochs']} epochs"
 
 
 def main(config: KeepConfig) -> list[pathlib.Path]:
@@ -40,6 +67,10 @@ def main(config: KeepConfig) -> list[pathlib.Path]:
         if (path / "metrics.jsonl").exists():
             runs = [path]
         for run in runs:
+            why = None if config.partial else unfinished(run)
+            if why is not None:
+                print(f"skipped {run}: not finished ({why}; --partial keeps it)")
+                continue
             try:
                 relative = run.resolve().relative_to(root)
             except ValueError:

@@ -134,6 +134,46 @@ def test_keep_copies_metrics_and_configs_but_not_checkpoints(tmp_path):
         keep.main(keep.KeepConfig(paths=(run,), run_root=tmp_path / "elsewhere", results=results))
 
 
+def test_keep_skips_a_run_that_has_not_finished(tmp_path, capsys):
+    from experiments import keep
+
+    def make(name, epochs, values, stop=None):
+        run = tmp_path / "runs" / "study" / name / "seed_0"
+        run.mkdir(parents=True)
+        config = {"epochs": epochs, "max_env_steps": None, "max_minutes": None}
+        (run / "config.json").write_text(json.dumps({**config, "stop_at_success": stop}))
+        lines = [
+            json.dumps(
+                {
+                    "epoch": i,
+                    "env_steps": 100 * (i + 1),
+                    "wall_clock": float(i),
+                    "eval/success_rate": v,
+                }
+            )
+            for i, v in enumerate(values)
+        ]
+        (run / "metrics.jsonl").write_text("".join(line + "\n" for line in lines))
+        return run
+
+    make("whole", 3, [0.1, 0.2, 0.3])
+    make("training", 3, [0.1, 0.2])
+    make("stopped", 3, [0.1, 0.95], stop=0.9)
+    make("killed_at_start", 3, [])
+    results = tmp_path / "results"
+    options = dict(paths=(tmp_path / "runs" / "study",), run_root=tmp_path / "runs")
+    copied = keep.main(keep.KeepConfig(**options, results=results))
+    assert sorted(p.parent.parent.name for p in copied if p.name == "metrics.jsonl") == [
+        "stopped",
+        "whole",
+    ]
+    printed = capsys.readouterr().out
+    assert "training/seed_0: not finished (2 of 3 epochs" in printed
+    assert "killed_at_start/seed_0: not finished (0 of 3 epochs" in printed
+    copied = keep.main(keep.KeepConfig(**options, results=tmp_path / "all", partial=True))
+    assert len([p for p in copied if p.name == "metrics.jsonl"]) == 4
+
+
 def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     study = goal_transfer.GoalTransferConfig(task="fetch_reach", learner="sac", run_root=tmp_path)
     config = goal_transfer.run_config(

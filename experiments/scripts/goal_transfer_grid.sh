@@ -6,12 +6,30 @@
 # experiments/results/ as soon as it finishes; a unit whose runs exist in runs/ resumes.
 #   UNITS="ab e" SEEDS=0 bash experiments/scripts/goal_transfer_grid.sh      # one sitting
 #   TASK=fetch_push UNITS="ab cd e" SEEDS="0 1 2" bash experiments/scripts/goal_transfer_grid.sh
+# RAY=1 runs the whole grid (every seed, condition and setting) as one study on a local Ray
+# instance instead: two runs at a time on this machine's 2 cores (one thread each), each chain
+# in order, the next ready run starting as soon as a core frees; `experiments.keep` keeps only
+# finished runs, so KEEP_EVERY (minutes, default 30) keeps the finished ones while it runs:
+#   RAY=1 SEEDS="0 1 2" nohup bash experiments/scripts/goal_transfer_grid.sh > grid.log &
 # Then the report of every unit kept so far, from the kept metrics alone:
 #   python -m experiments.report experiments/results/fetch_pick_and_place/goal_transfer
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 TASK=${TASK:-fetch_pick_and_place}
+if [ -n "${RAY:-}" ]; then
+  (
+    while sleep $((60 * ${KEEP_EVERY:-30})); do
+      [ -d "runs/$TASK/goal_transfer" ] && $PY -m experiments.keep "runs/$TASK/goal_transfer" || true
+    done
+  ) &
+  keeper=$!
+  trap 'kill $keeper 2>/dev/null' EXIT
+  # shellcheck disable=SC2086
+  $PY -m experiments.goal_transfer --task "$TASK" --seeds ${SEEDS:-0 1 2} --ray --video ${EXTRA:-}
+  $PY -m experiments.keep "runs/$TASK/goal_transfer"
+  exit 0
+fi
 for seed in ${SEEDS:-0 1 2}; do
   for unit in ${UNITS:-ab cd e}; do
     case $unit in

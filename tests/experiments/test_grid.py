@@ -157,11 +157,9 @@ def test_a_killed_driver_started_again_continues_the_grid(tmp_path):
         before = (first / "metrics.jsonl").stat().st_mtime_ns
         again = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=300)
         assert again.returncode == 0, again.stdout[-2000:] + again.stderr[-2000:]
-    finally:  # last in the module: this stops every Ray process of the machine
+    finally:  # the driver runs sequentially: no Ray process of it to stop (and `ray stop`
+        # would stop every Ray instance of the machine, a researcher's running grid too)
         driver.kill()
-        subprocess.run(
-            [sys.executable, "-m", "ray.scripts.scripts", "stop", "--force"], capture_output=True
-        )
     assert (first / "metrics.jsonl").stat().st_mtime_ns == before  # not trained again
     second = tmp_path / "fetch_reach/cvae_vanilla_h16x16/seed_1"
     assert [r["epoch"] for r in io.read_metrics(second)] == [0, 1]

@@ -4,8 +4,9 @@
 The default is what the single-setting studies measured best (README, "The KL's floor"): the KL
 term (alpha 0.05, moment estimate of 8 samples) with the moment-matched CVAE std floored at
 pi~'s own 0.2, and no Q-filter. Toward a strong carried CVAE on fetch_pick_and_place, the
-1e-3 floor saturated the actor and left it at the null policy's success, with or without the
-Q-filter (2 seeds each); the 0.2 floor learnt (0.5 at 380k steps, 0.90-0.92 at 1.14M).
+1e-3 floor saturated the actor and left it at the null policy's success in 3 of 3 seeds, the
+Q-filter prevented that in 1 of 3; the 0.2 floor learnt in 3 of 3 (0.5 at 380k [380k, 475k]
+steps against vanilla HER's 1.14M, 0.90-0.96 best).
 """
 
 import dataclasses

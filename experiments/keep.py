@@ -46,11 +46,8 @@ def unfinished(run: pathlib.Path) -> str | None:
         return None
     if not isinstance(saved, dict) or not isinstance(saved.get("epochs"), int):
         return None
-    fields = ("max_env_steps", "max_minutes", "stop_at_success")
-    config = types.SimpleNamespace(run_dir=run, epochs=saved["epochs"])
-    for name in fields:
-        setattr(config, name, saved.get(name))
-    if io.run_finished(config):
+    stops = {name: saved.get(name) for name in ("max_env_steps", "max_minutes", "stop_at_success")}
+    if io.run_finished(types.SimpleNamespace(run_dir=run, epochs=saved["epochs"], **stops)):
         return None
     records = io.read_metrics(run)
     done = records[-1]["epoch"] + 1 if records else 0

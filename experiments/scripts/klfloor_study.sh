@@ -2,8 +2,9 @@
 # Issue "multi-goal transfer study", part 2, continued: the saturation's cause. The KL's pull
 # on mu is (mu - m) / std^2 with std the spread of the CVAE's samples, floored at 1e-3; where
 # the CVAE is narrow (below pi~'s 0.2 on 8-12 % of states, `experiments.diagnose`) the pull is
-# 1/std^2 per unit and those states set the actor's direction. This reruns the failing setting (KL alpha 0.05 toward the frozen left-quarter CVAE of
-# qfilter_study.sh, 12 epochs, no Q-filter) with the floor at pi~'s own std,
+# 1/std^2 per unit and those states set the actor's direction. This reruns the failing
+# setting (KL alpha 0.05 toward the frozen left-quarter CVAE of qfilter_study.sh, 12 epochs,
+# no Q-filter) with the floor at pi~'s own std,
 # `--kl-min-std 0.2`, and, as its control on the same source run, the 1e-3 floor (tag
 # `from_left14b`: the `from_left14` runs of qfilter_study.sh may have had another remake of
 # the source). The kept controls ran CONTROL_EPOCHS=6 (the saturation came in the first two

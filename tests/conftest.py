@@ -3,8 +3,9 @@
 Most of the suite's time is XLA compiling tiny learners, not running them: the tests compile
 with LLVM's optimisation off (`--xla_backend_optimization_level=0`: a tiny run's training cycle
 compiles in a third of the time; what it computes is the same program), and XLA's persistent
-compilation cache, in a directory that lives as long as the test session, compiles each distinct
-program once (each `Agent` jits its own closures, so jit's in-memory cache cannot see a repeat).
+compilation cache, in a directory that lives as long as the test session and is shared by all
+its processes, compiles each distinct program once (each `Agent` jits its own closures, so jit's
+in-memory cache cannot see a repeat).
 """
 
 import atexit
@@ -13,17 +14,28 @@ import shutil
 import tempfile
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-os.environ["XLA_FLAGS"] = " ".join(
-    [os.environ.get("XLA_FLAGS", ""), "--xla_backend_optimization_level=0"]
-).strip()
+if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = " ".join(
+        [os.environ.get("XLA_FLAGS", ""), "--xla_backend_optimization_level=0"]
+    ).strip()
+
+# One cache for the whole session: the first process (pytest-xdist's controller, or pytest
+# without it) makes it and removes it at exit; every process started after it inherits it through
+# the environment, which JAX reads at import (the xdist workers, CLI subprocesses, Ray workers),
+# so a program compiled in one worker is not compiled again in another. (No size limit: a limit
+# turns on JAX's file lock and eviction scan, which made the suite slower; an entry read while
+# another process writes it fails to decompress, and JAX then compiles it, with a warning.)
+if "CVAE_HER_TEST_XLA_CACHE" not in os.environ:
+    os.environ["CVAE_HER_TEST_XLA_CACHE"] = tempfile.mkdtemp(prefix="cvae_her_xla_cache_")
+    atexit.register(shutil.rmtree, os.environ["CVAE_HER_TEST_XLA_CACHE"], ignore_errors=True)
+_COMPILATION_CACHE = os.environ["CVAE_HER_TEST_XLA_CACHE"]
+os.environ["JAX_COMPILATION_CACHE_DIR"] = _COMPILATION_CACHE
+os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
+os.environ["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
 
 import jax  # noqa: E402
 
-_COMPILATION_CACHE = tempfile.mkdtemp(prefix="cvae_her_xla_cache_")
-atexit.register(shutil.rmtree, _COMPILATION_CACHE, ignore_errors=True)
-jax.config.update("jax_compilation_cache_dir", _COMPILATION_CACHE)
-jax.config.update("jax_persistent_cache_min_compile_time_secs", 0)
-jax.config.update("jax_persistent_cache_min_entry_size_bytes", 0)
+assert jax.config.jax_compilation_cache_dir == _COMPILATION_CACHE
 
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402

@@ -249,8 +249,7 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
         cycles_per_epoch=1,
         num_envs=2,
         max_minutes=1e-4,
-        video=task == "hand_reach",  # one video suffices to check the hand's camera
-        video_episodes=1,
+        video=False,  # the run's own video is tested on Fetch (test_tiny_run_writes_its_outputs)
     )
     summary = train(config, progress=False)
     records = io.read_metrics(config.run_dir)
@@ -258,15 +257,15 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     assert records[-1]["env_steps"] == 2 * episode_length
     assert np.isfinite(records[-1]["loss/critic"])
     assert summary["trace_counts"]["train_cycle"] == 1
-    # The saved policy evaluates on the same observation (touch included).
-    video = tmp_path / "eval.mp4" if config.video else None
+    # The saved policy evaluates on the same observation (touch included); one video, of
+    # evaluate's, checks the hand's camera.
+    video = tmp_path / "eval.mp4" if task == "hand_reach" else None
     result = evaluate.main(
         evaluate.EvaluateConfig(path=config.run_dir, episodes=2, video=video, video_episodes=1)
     )
     assert result["episodes"] == 2 and result["success_rate"] in (0.0, 0.5, 1.0)
-    if config.video:
-        assert (config.run_dir / "final_policy.mp4").stat().st_size > 1000
-        assert video.stat().st_size > 1000
+    if video is not None:
+        assert video.stat().st_size > 1000 and result["video"] == str(video)
 
 
 def test_cvae_study_runs_its_grid(tmp_path):

@@ -10,7 +10,6 @@ import subprocess
 import sys
 import time
 
-import jax
 import numpy as np
 import pytest
 
@@ -54,13 +53,9 @@ def _flags(config: TrainConfig) -> list[str]:
 
 
 def _environment(**extra) -> dict:
-    environment = dict(os.environ)
-    # The child shares the session's XLA compilation cache, so it compiles nothing anew.
-    environment["JAX_COMPILATION_CACHE_DIR"] = jax.config.jax_compilation_cache_dir or ""
-    environment["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"] = "0"
-    environment["JAX_PERSISTENT_CACHE_MIN_ENTRY_SIZE_BYTES"] = "0"
-    environment.update(extra)
-    return environment
+    # The child inherits the session's XLA compilation cache (tests/conftest.py), so it compiles
+    # nothing anew.
+    return {**os.environ, **extra}
 
 
 def _start(config: TrainConfig, **environment) -> subprocess.Popen:

@@ -368,6 +368,7 @@ def report(study: GoalTransferConfig) -> str:
                     for t in thresholds
                 },
                 **{f"missed_{t}": row[f"missed_{t}"] for t in thresholds},
+                "seconds_per_100k_median": float(np.median(row["pace"])),
                 "standard_eval_median": float(np.median(standard)) if standard else "",
             }
         )

@@ -25,6 +25,22 @@ def first_reach(records, threshold: float, key: str = "eval/success_rate"):
     return None
 
 
+def pace(records) -> float:
+    """Seconds per 100k env steps of the run's median epoch (wall-clock between evaluations).
+
+    A median, so a few epochs slowed by other work on the machine (or the first epoch's
+    compilation) do not move it: the run's own cost per step where minutes are not comparable.
+    """
+    clock = [0.0] + [r["wall_clock"] for r in records]
+    steps = [0] + [r["env_steps"] for r in records]
+    rates = [
+        (clock[i + 1] - clock[i]) / (steps[i + 1] - steps[i]) * 1e5
+        for i in range(len(records))
+        if steps[i + 1] > steps[i]
+    ]
+    return float(np.median(rates))
+
+
 def _steps(value: float) -> str:
     if value >= 1e6:
         return f"{value / 1e6:.2f}M"
@@ -78,6 +94,7 @@ def summarize(
         "best": [max(r["eval/success_rate"] for r in records) for records in per_seed],
         "final": [records[-1]["eval/success_rate"] for records in per_seed],
         "steps": [records[-1]["env_steps"] for records in per_seed],
+        "pace": [pace(records) for records in per_seed],
     }
     for threshold in thresholds:
         hits = [first_reach(records, threshold) for records in per_seed]
@@ -95,6 +112,8 @@ def markdown(rows, thresholds=(0.5, 0.9), seconds: bool = False) -> str:
     for threshold in thresholds:
         header += f" steps to {threshold} | {unit} to {threshold} |"
         rule += "---|---|"
+    header += " s per 100k steps (median epoch) |"
+    rule += "---|"
     lines = [header, rule]
     for row in rows:
         line = (
@@ -107,6 +126,7 @@ def markdown(rows, thresholds=(0.5, 0.9), seconds: bool = False) -> str:
             steps = _spread(row[f"steps_to_{threshold}"], _steps)
             clock = _spread(row[f"minutes_to_{threshold}"], lambda v: f"{v * scale:.1f}")
             line += f" {steps}{suffix} | {clock} |"
+        line += f" {_spread(row['pace'], lambda v: f'{v:.0f}')} |"
         lines.append(line)
     return "\n".join(lines)
 

@@ -217,13 +217,14 @@ def report(study: TaskTransferConfig) -> str:
         writer.writerow(
             ["run", "seeds", "best_median", "final_median"]
             + [f"{k}_{t}" for t in study.thresholds for k in ("steps_median", "missed")]
+            + ["seconds_per_100k_median"]
         )
         for row in rows:
             cells = [row["path"], row["seeds"], np.median(row["best"]), np.median(row["final"])]
             for t in study.thresholds:
                 steps = row[f"steps_to_{t}"]
                 cells += [np.median(steps) if steps else "", row[f"missed_{t}"]]
-            writer.writerow(cells)
+            writer.writerow([*cells, np.median(row["pace"])])
     plot.plot_runs(
         [folder for _, folder in folders],
         out / "task_transfer.png",

@@ -78,6 +78,13 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert (full["steps"], cut["steps"]) == ([600], [200])
     with pytest.raises(ValueError, match="no evaluation within"):
         summarize.summarize(run.parent, max_steps=100)
+    # The pace: seconds per 100k steps of the median epoch (3 epochs of 200 steps here), which
+    # one slow epoch does not move.
+    epochs = np.diff([0.0] + [r["wall_clock"] for r in records])
+    assert full["pace"] == [pytest.approx(np.median(epochs) / 200 * 1e5)]
+    assert "s per 100k steps (median epoch)" in table
+    slow = [{"wall_clock": t, "env_steps": 100 * (i + 1)} for i, t in enumerate([10, 20, 90, 100])]
+    assert summarize.pace(slow) == pytest.approx(1e4)  # epochs of 10, 10, 70 and 10 s
 
 
 @pytest.mark.parametrize("learner", ["ddpg", "sac"])

@@ -31,14 +31,9 @@ def pace(records) -> float:
     A median, so a few epochs slowed by other work on the machine (or the first epoch's
     compilation) do not move it: the run's own cost per step where minutes are not comparable.
     """
-    clock = [0.0] + [r["wall_clock"] for r in records]
-    steps = [0] + [r["env_steps"] for r in records]
-    rates = [
-        (clock[i + 1] - clock[i]) / (steps[i + 1] - steps[i]) * 1e5
-        for i in range(len(records))
-        if steps[i + 1] > steps[i]
-    ]
-    return float(np.median(rates))
+    seconds = np.diff([0.0, *(r["wall_clock"] for r in records)])
+    steps = np.diff([0, *(r["env_steps"] for r in records)])
+    return float(np.median(1e5 * seconds[steps > 0] / steps[steps > 0]))
 
 
 def _steps(value: float) -> str:

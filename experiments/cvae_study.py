@@ -62,6 +62,11 @@ class CVAEStudyConfig(grid.RayOptions):
     """KL estimator of the KL variants."""
     kl_samples: int = 8
     """Samples of the KL estimate (8: half the CVAE default, for the study's time budget)."""
+    cvae_batch_size: int | None = None
+    """Rows of each SGD batch the CVAE trains on and the KL is estimated on
+    (`--agent.cvae.batch-size`; None: the whole batch); set, the guided runs are named
+    `..._cb<N>`. It cuts the CVAE's share of the learner's FLOPs in proportion (the Monte-Carlo
+    KL of SAC + HER on fetch_push sizes: 28.9 GFLOP per SGD step of batch 1024, 10.7 with 256)."""
     q_filter: bool = False
     """Q-filter the KL of the KL variants (`--agent.cvae.q-filter`); runs named `..._qfilter`."""
     kl_min_std: float = CVAEConfig.kl_min_std
@@ -104,6 +109,7 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         kl_weight=study.kl_weight if variant in ("kl", "both") else 0.0,
         kl_estimator=study.kl_estimator,
         kl_samples=study.kl_samples,
+        batch_size=study.cvae_batch_size if variant != "vanilla" else None,
         data=study.cvae_data,
         objective="iwae" if study.cvae_data == "all_weighted" else "elbo",
         weight_temperature=study.weight_temperature,
@@ -122,6 +128,8 @@ def variant_config(study: CVAEStudyConfig, variant: str, seed: int) -> TrainConf
         suffix += "_qfilter"
     if study.kl_min_std != CVAEConfig.kl_min_std and variant in ("kl", "both"):
         suffix += f"_klstd{study.kl_min_std:g}"
+    if study.cvae_batch_size is not None and variant != "vanilla":
+        suffix += f"_cb{study.cvae_batch_size}"
     if study.cvae_data != "unmet_then_reached" and variant != "vanilla":
         suffix += f"_{study.cvae_data}"
     if study.reward_type != "sparse":

@@ -5,6 +5,10 @@
 # study used: a passive-CVAE vanilla run on `--goal-offset 0 0.075 0 --goal-range 0.075`,
 # 12 epochs, remade here), against SAC vanilla (kept by learner_push_study.sh). 3 seeds, the
 # two arms interleaved seed by seed, published schedule. Resumable: rerun the same command.
+# CVAE_BATCH=256 trains the CVAE and estimates the KL on 256 rows of each batch
+# (`--cvae-batch-size`, runs named ..._cb256): 10.7 GFLOP per SGD step instead of 28.9 (SAC
+# vanilla: 4.6; XLA's count), so about 50 instead of 130 minutes a run here (estimated from
+# the FLOPs and SAC vanilla's 100 s of learner per epoch).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
@@ -19,10 +23,11 @@ fi
 for seed in ${SEEDS:-0 1 2}; do
   for from in "" "$source"; do
     args=(--preset published --task fetch_push --variants kl --seeds "$seed" --epochs 12
-      --learner sac)
+      --learner sac ${CVAE_BATCH:+--cvae-batch-size "$CVAE_BATCH"})
     if [ -n "$from" ]; then args+=(--cvae-from "$from" --freeze-cvae --tag from_left); fi
     $PY -m experiments.cvae_study "${args[@]}"
-    name=$([ -n "$from" ] && echo "sac_cvae_kl_transfer_frozen_from_left" || echo "sac_cvae_kl")
+    name=$([ -n "$from" ] && echo "sac_cvae_kl_transfer_frozen" || echo "sac_cvae_kl")
+    name+="${CVAE_BATCH:+_cb$CVAE_BATCH}$([ -n "$from" ] && echo "_from_left" || echo "")"
     $PY -m experiments.keep "runs/fetch_push/${name}/seed_${seed}"
   done
 done

@@ -344,6 +344,10 @@ def test_cvae_study_names_transfer_and_goal_setting_runs():
     assert cvae_study.variant_config(floored, "kl", 0).experiment == "cvae_kl_klstd0.2"
     assert cvae_study.variant_config(floored, "kl", 0).agent.cvae.kl_min_std == 0.2
     assert cvae_study.variant_config(floored, "variance", 0).experiment == "cvae_variance"
+    subset = cvae_study.CVAEStudyConfig(cvae_batch_size=256, learner="sac")
+    assert cvae_study.variant_config(subset, "kl", 0).experiment == "sac_cvae_kl_cb256"
+    assert cvae_study.variant_config(subset, "kl", 0).agent.cvae.batch_size == 256
+    assert cvae_study.variant_config(subset, "vanilla", 0).experiment == "sac_cvae_vanilla"
     dense = cvae_study.CVAEStudyConfig(cvae_data="all_weighted", reward_type="dense")
     weighted = cvae_study.variant_config(dense, "variance", 2)
     assert weighted.experiment == "cvae_variance_all_weighted_dense"

@@ -15,7 +15,7 @@ for seed in ${SEEDS:-0 1 2}; do
   for learner in ddpg sac; do
     $PY -m experiments.cvae_study --preset published --task "$TASK" --variants vanilla --seeds "$seed" \
       --epochs 12 --learner "$learner" ${TAG:+--tag "$TAG"}
-    prefix=$([ "$learner" = sac ] && echo "sac_" || echo "")
-    $PY -m experiments.keep "runs/$TASK/${prefix}cvae_vanilla${TAG:+_$TAG}/seed_${seed}"
   done
+  # Both arms of the seed: cvae_vanilla[_TAG] and sac_cvae_vanilla[_TAG].
+  $PY -m experiments.keep runs/"$TASK"/*cvae_vanilla${TAG:+_$TAG}/seed_"$seed"
 done

@@ -26,8 +26,8 @@ for seed in ${SEEDS:-0 1 2}; do
       --learner sac ${CVAE_BATCH:+--cvae-batch-size "$CVAE_BATCH"})
     if [ -n "$from" ]; then args+=(--cvae-from "$from" --freeze-cvae --tag from_left); fi
     $PY -m experiments.cvae_study "${args[@]}"
-    name=$([ -n "$from" ] && echo "sac_cvae_kl_transfer_frozen" || echo "sac_cvae_kl")
-    name+="${CVAE_BATCH:+_cb$CVAE_BATCH}$([ -n "$from" ] && echo "_from_left" || echo "")"
-    $PY -m experiments.keep "runs/fetch_push/${name}/seed_${seed}"
   done
+  # Both arms of the seed, as cvae_study names them (sac_cvae_kl[_cb256],
+  # sac_cvae_kl_transfer_frozen[_cb256]_from_left); keep skips unfinished runs.
+  $PY -m experiments.keep runs/fetch_push/sac_cvae_kl*/seed_"$seed"
 done

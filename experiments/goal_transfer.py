@@ -18,8 +18,10 @@ a policy (`init_from`) or a CVAE (`agent.cvae.init_from`) from.
 The report (`report`, rebuilt from the runs' metrics.jsonl alone, so kept results regenerate
 it) writes `goal_transfer.md` / `.csv` (steps and minutes to the thresholds per condition and
 setting, median [min, max] over seeds; the last run of each chain also on the task's standard
-goal distribution), one figure per condition (a curve per setting), a figure of steps to the
-thresholds per setting and condition, and a video per condition on the last setting.
+goal distribution; and every condition against (a) seed by seed, `against_scratch`: its steps
+and minutes over (a)'s on the same setting and seed), one figure per condition (a curve per
+setting), a figure of steps to the thresholds per setting and condition, and a video per
+condition on the last setting.
 """
 
 import csv
@@ -384,6 +386,9 @@ def report(study: GoalTransferConfig) -> str:
     if standard_lines:
         table += "\n\nLast setting's best policy on the standard goal distribution (median):\n"
         table += "\n".join(standard_lines)
+    paired = against_scratch(study)
+    if paired:
+        table += "\n\n" + _paired_markdown(paired, thresholds)
     io.write_text_atomic(out / "goal_transfer.md", table + "\n")
     with open(out / "goal_transfer.csv", "w", newline="") as file:
         writer = csv.DictWriter(file, fieldnames=list(csv_rows[0]))
@@ -407,6 +412,91 @@ def report(study: GoalTransferConfig) -> str:
         _videos(study, out)
     print(table)
     return table
+
+
+def _reach_by_seed(folder: pathlib.Path, threshold: float) -> dict:
+    """seed_<n> -> (steps, minutes) of its first evaluation at `threshold`, or None."""
+    return {
+        run.name: summarize.first_reach(io.read_metrics(run), threshold)
+        for run in sorted(folder.glob("seed_*"))
+        if (run / "metrics.jsonl").exists() and io.read_metrics(run)
+    }
+
+
+def against_scratch(study: GoalTransferConfig) -> list[dict]:
+    """Each condition against (a) on the same setting, seed by seed: the ratios of steps and of
+    minutes to each threshold (condition / scratch) over the seeds where both reached it, and
+    how many seeds only one of the two reached. A seed still running counts once it reached
+    the threshold or finished its budget (a run short of its epochs that missed it is left
+    out: it may still get there).
+    """
+    cells = {(c, i): (s, f) for c, i, s, f in _cells(study)}
+    rows, seen = [], set()
+    for (condition, index), (setting, folder) in cells.items():
+        scratch = cells.get(("scratch", index))
+        # Setting 0 of (b) is (a)'s run and of (d) is (c)'s: compared once, as (c).
+        if condition == "scratch" or scratch is None or folder in seen | {scratch[1]}:
+            continue
+        seen.add(folder)
+        row, paired = {"condition": condition, "index": index, "setting": setting}, False
+        for threshold in study.thresholds:
+            mine, base = (_reach_by_seed(f, threshold) for f in (folder, scratch[1]))
+            done = {
+                name
+                for name in set(mine) & set(base)
+                if all(
+                    hits[name] is not None or _finished(run / name, study)
+                    for hits, run in ((mine, folder), (base, scratch[1]))
+                )
+            }
+            paired = paired or bool(done)
+            both = sorted(n for n in done if mine[n] and base[n])
+            row[f"steps_{threshold}"] = [mine[n][0] / base[n][0] for n in both]
+            row[f"minutes_{threshold}"] = [mine[n][1] / base[n][1] for n in both]
+            row[f"only_this_{threshold}"] = sum(bool(mine[n]) and not base[n] for n in done)
+            row[f"only_scratch_{threshold}"] = sum(bool(base[n]) and not mine[n] for n in done)
+            row[f"neither_{threshold}"] = sum(not mine[n] and not base[n] for n in done)
+        if paired:
+            rows.append(row)
+    return rows
+
+
+def _finished(run: pathlib.Path, study: GoalTransferConfig) -> bool:
+    config = json.loads((run / "config.json").read_text()) if (run / "config.json").exists() else {}
+    epochs = config.get("epochs")
+    return epochs is not None and len(io.read_metrics(run)) >= epochs
+
+
+def _ratio_cell(row: dict, key: str, threshold: float) -> str:
+    values = row[f"{key}_{threshold}"]
+    parts = []
+    if values:
+        median = float(np.median(values))
+        parts.append(f"{median:.2f} [{min(values):.2f}, {max(values):.2f}] ({len(values)})")
+    if row[f"only_this_{threshold}"]:
+        parts.append(f"{row[f'only_this_{threshold}']} reached only here")
+    if row[f"only_scratch_{threshold}"]:
+        parts.append(f"{row[f'only_scratch_{threshold}']} reached only by (a)")
+    if row[f"neither_{threshold}"]:
+        parts.append(f"{row[f'neither_{threshold}']} by neither")
+    return "; ".join(parts) or "no finished pair"
+
+
+def _paired_markdown(rows: list[dict], thresholds) -> str:
+    header = " | ".join(f"steps to {t} | minutes to {t}" for t in thresholds)
+    lines = [
+        "Against (a) on the same setting and seed (condition / scratch: below 1 is sooner; "
+        "median [min, max] (seeds where both reached it)):",
+        "",
+        f"| condition / setting | {header} |",
+        "|---|" + "---|" * (2 * len(thresholds)),
+    ]
+    for row in rows:
+        cells = " | ".join(
+            f"{_ratio_cell(row, 'steps', t)} | {_ratio_cell(row, 'minutes', t)}" for t in thresholds
+        )
+        lines.append(f"| {row['condition']} / {row['index']}_{row['setting']} | {cells} |")
+    return "\n".join(lines)
 
 
 def _plot_steps_to(study: GoalTransferConfig, steps_to: dict, path: pathlib.Path) -> None:

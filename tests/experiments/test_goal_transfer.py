@@ -192,3 +192,45 @@ def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     assert as_run.agent.cvae.q_filter and as_run.agent.cvae.kl_min_std == 1e-3
     scratch = goal_transfer.run_config(study, "scratch", 1, 0)
     assert not scratch.agent.cvae.enabled and scratch.agent.cvae.kl_weight == 0.0
+
+
+def _fake_run(folder: pathlib.Path, curve, epochs: int, minutes_per_epoch: float = 1.0):
+    """A run directory whose evaluations follow `curve` (one per epoch of 1,000 steps)."""
+    folder.mkdir(parents=True)
+    (folder / "config.json").write_text(json.dumps({"epochs": epochs}))
+    records = [
+        {
+            "epoch": i,
+            "env_steps": 1000 * (i + 1),
+            "wall_clock": 60 * minutes_per_epoch * (i + 1),
+            "eval/success_rate": rate,
+        }
+        for i, rate in enumerate(curve)
+    ]
+    (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+
+
+def test_each_condition_is_compared_with_scratch_seed_by_seed(tmp_path):
+    study = goal_transfer.GoalTransferConfig(
+        task="fetch_push", seeds=(0, 1, 2, 3), settings=("far_left",), run_root=tmp_path
+    )
+    assert study.thresholds[0] == 0.5
+    root = tmp_path / "fetch_push"
+    cvae = root / goal_transfer.run_experiment("cvae", 0, "far_left")
+    scratch = root / goal_transfer.run_experiment("scratch", 0, "far_left")
+    _fake_run(scratch / "seed_0", [0.1, 0.2, 0.3, 0.6], 4)  # 0.5 at 4k steps, 4 minutes
+    _fake_run(cvae / "seed_0", [0.6, 0.7, 0.8, 0.9], 4, minutes_per_epoch=2)  # 1k, 2 minutes
+    _fake_run(scratch / "seed_1", [0.1, 0.6, 0.6, 0.6], 4)  # 2k
+    _fake_run(cvae / "seed_1", [0.1, 0.1, 0.1, 0.1], 4)  # missed it, finished
+    _fake_run(scratch / "seed_2", [0.1, 0.1, 0.1, 0.1], 4)
+    _fake_run(cvae / "seed_2", [0.1, 0.2], 4)  # still running, missed it so far: left out
+    _fake_run(scratch / "seed_3", [0.1, 0.1, 0.1, 0.1], 4)
+    _fake_run(cvae / "seed_3", [0.1, 0.1, 0.5], 4)  # still running, but reached it
+    rows = goal_transfer.against_scratch(study)
+    assert [(r["condition"], r["index"]) for r in rows] == [("cvae", 0)]  # (d)'s setting 0 = (c)
+    (row,) = rows
+    assert row["steps_0.5"] == [0.25] and row["minutes_0.5"] == [0.5]
+    assert row["only_scratch_0.5"] == 1 and row["only_this_0.5"] == 1
+    assert row["neither_0.5"] == 0
+    table = goal_transfer._paired_markdown(rows, study.thresholds)
+    assert "| cvae / 0_far_left | 0.25 [0.25, 0.25] (1); 1 reached only here; 1 reached" in table

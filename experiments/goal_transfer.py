@@ -34,7 +34,7 @@ from typing import Literal
 import numpy as np
 
 from agents.ddpg_her.config import DDPGConfig
-from experiments import cli, grid, guidance, io, presets, summarize
+from experiments import cli, grid, guidance, io, keep, presets, summarize
 from experiments.config import TrainConfig, env_kwargs
 
 Condition = Literal["scratch", "best_earlier", "cvae", "both", "no_her"]
@@ -427,8 +427,8 @@ def against_scratch(study: GoalTransferConfig) -> list[dict]:
     """Each condition against (a) on the same setting, seed by seed: the ratios of steps and of
     minutes to each threshold (condition / scratch) over the seeds where both reached it, and
     how many seeds only one of the two reached. A seed still running counts once it reached
-    the threshold or finished its budget (a run short of its epochs that missed it is left
-    out: it may still get there).
+    the threshold or finished (`keep.unfinished`: its epochs or another stop; a run short of
+    them that missed it is left out: it may still get there).
     """
     cells = {(c, i): (s, f) for c, i, s, f in _cells(study)}
     rows, seen = [], set()
@@ -445,7 +445,7 @@ def against_scratch(study: GoalTransferConfig) -> list[dict]:
                 name
                 for name in set(mine) & set(base)
                 if all(
-                    hits[name] is not None or _finished(run / name, study)
+                    hits[name] is not None or keep.unfinished(run / name) is None
                     for hits, run in ((mine, folder), (base, scratch[1]))
                 )
             }
@@ -459,12 +459,6 @@ def against_scratch(study: GoalTransferConfig) -> list[dict]:
         if paired:
             rows.append(row)
     return rows
-
-
-def _finished(run: pathlib.Path, study: GoalTransferConfig) -> bool:
-    config = json.loads((run / "config.json").read_text()) if (run / "config.json").exists() else {}
-    epochs = config.get("epochs")
-    return epochs is not None and len(io.read_metrics(run)) >= epochs
 
 
 def _ratio_cell(row: dict, key: str, threshold: float) -> str:

@@ -414,13 +414,15 @@ def report(study: GoalTransferConfig) -> str:
     return table
 
 
-def _reach_by_seed(folder: pathlib.Path, threshold: float) -> dict:
-    """seed_<n> -> (steps, minutes) of its first evaluation at `threshold`, or None."""
-    return {
-        run.name: summarize.first_reach(io.read_metrics(run), threshold)
-        for run in sorted(folder.glob("seed_*"))
-        if (run / "metrics.jsonl").exists() and io.read_metrics(run)
-    }
+def _seed_runs(folder: pathlib.Path) -> dict:
+    """seed_<n> -> (its metrics records, whether it finished: `keep.unfinished`), for the seeds
+    that logged a record."""
+    runs = {}
+    for run in sorted(folder.glob("seed_*")):
+        records = io.read_metrics(run) if (run / "metrics.jsonl").exists() else []
+        if records:
+            runs[run.name] = (records, keep.unfinished(run) is None)
+    return runs
 
 
 def against_scratch(study: GoalTransferConfig) -> list[dict]:
@@ -431,6 +433,7 @@ def against_scratch(study: GoalTransferConfig) -> list[dict]:
     them that missed it is left out: it may still get there).
     """
     cells = {(c, i): (s, f) for c, i, s, f in _cells(study)}
+    runs = {folder: _seed_runs(folder) for folder in {f for _, f in cells.values()}}
     rows, seen = [], set()
     for (condition, index), (setting, folder) in cells.items():
         scratch = cells.get(("scratch", index))
@@ -438,24 +441,30 @@ def against_scratch(study: GoalTransferConfig) -> list[dict]:
         if condition == "scratch" or scratch is None or folder in seen | {scratch[1]}:
             continue
         seen.add(folder)
+        pair = [
+            (runs[folder][n], runs[scratch[1]][n]) for n in runs[folder] if n in runs[scratch[1]]
+        ]
         row, paired = {"condition": condition, "index": index, "setting": setting}, False
         for threshold in study.thresholds:
-            mine, base = (_reach_by_seed(f, threshold) for f in (folder, scratch[1]))
-            done = {
-                name
-                for name in set(mine) & set(base)
+            hits = [
+                tuple(summarize.first_reach(records, threshold) for records, _ in seeds)
+                for seeds in pair
+            ]
+            # A pair counts once each side reached the threshold or finished.
+            done = [
+                (mine, base)
+                for (mine, base), seeds in zip(hits, pair)
                 if all(
-                    hits[name] is not None or keep.unfinished(run / name) is None
-                    for hits, run in ((mine, folder), (base, scratch[1]))
+                    hit is not None or finished for hit, (_, finished) in zip((mine, base), seeds)
                 )
-            }
+            ]
             paired = paired or bool(done)
-            both = sorted(n for n in done if mine[n] and base[n])
-            row[f"steps_{threshold}"] = [mine[n][0] / base[n][0] for n in both]
-            row[f"minutes_{threshold}"] = [mine[n][1] / base[n][1] for n in both]
-            row[f"only_this_{threshold}"] = sum(bool(mine[n]) and not base[n] for n in done)
-            row[f"only_scratch_{threshold}"] = sum(bool(base[n]) and not mine[n] for n in done)
-            row[f"neither_{threshold}"] = sum(not mine[n] and not base[n] for n in done)
+            both = [(mine, base) for mine, base in done if mine and base]
+            row[f"steps_{threshold}"] = [mine[0] / base[0] for mine, base in both]
+            row[f"minutes_{threshold}"] = [mine[1] / base[1] for mine, base in both]
+            row[f"only_this_{threshold}"] = sum(bool(mine) and not base for mine, base in done)
+            row[f"only_scratch_{threshold}"] = sum(bool(base) and not mine for mine, base in done)
+            row[f"neither_{threshold}"] = sum(not mine and not base for mine, base in done)
         if paired:
             rows.append(row)
     return rows

@@ -7,9 +7,9 @@ k-1). `run_jobs` runs them:
 
 - sequentially (the default, no Ray needed), in the order given;
 - with `--ray` on a local Ray instance, or with `--ray-address HOST:PORT` on an existing
-  cluster: every job is a Ray task of `--cpus-per-run` CPUs, its dependencies are its
-  arguments (Ray starts it once they are done), and results land in the same run directories
-  as without Ray, where the reports read them.
+  cluster: every job is a Ray task of `--cpus-per-run` CPUs, started once its dependencies
+  are done (the ready job with the longest chain after it first), and results land in the
+  same run directories as without Ray, where the reports read them.
 
 Fault tolerance comes from the runs themselves: a job whose worker dies is retried by Ray
 (`max_retries`), and a retried or restarted training job resumes from its latest checkpoint
@@ -175,22 +175,64 @@ def connect(options: RayOptions) -> bool:
     return True
 
 
+def chain_lengths(jobs: Sequence[Job]) -> dict[str, int]:
+    """Each job's longest chain of jobs that wait on it, itself included (1: nothing waits)."""
+    waiting_on = {job.key: [] for job in jobs}
+    for job in jobs:
+        for key in job.after:
+            waiting_on[key].append(job.key)
+    length = {}
+    for job in reversed(jobs):  # a job's dependents are listed after it (`check_jobs`)
+        length[job.key] = 1 + max((length[key] for key in waiting_on[job.key]), default=0)
+    return length
+
+
+def by_priority(ready: Sequence[Job], jobs: Sequence[Job]) -> list[Job]:
+    """The ready jobs, the one with the longest chain after it first (a grid's last hours are
+    not one chain on one core while the others idle), then in the grid's order."""
+    length, order = chain_lengths(jobs), {job.key: i for i, job in enumerate(jobs)}
+    return sorted(ready, key=lambda job: (-length[job.key], order[job.key]))
+
+
 def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
+    """Keeps as many runs in flight as the cluster has room for (asked again as runs finish,
+    so a cluster that grows is used), each started when its dependencies are done, the ready
+    one with the longest chain after it first: Ray's own queue runs ready tasks in the order
+    they became ready, which can leave a long chain to the end."""
     started = connect(options)
     import ray
 
     try:
         remote = ray.remote(num_cpus=options.cpus_per_run, max_retries=options.RETRIES)(_execute)
-        refs, keys = {}, {}
-        for job in jobs:
-            refs[job.key] = remote.remote(job.run, *[refs[key] for key in job.after])
-            keys[refs[job.key]] = job.key
         results, failed, failed_keys = {}, [], set()
-        pending = list(refs.values())
+        waiting, in_flight = list(jobs), {}
         begin = time.perf_counter()
-        while pending:
-            done, pending = ray.wait(pending, num_returns=1)
-            key = keys[done[0]]
+
+        def report(verdict, key):
+            queued = sum(all(k in results for k in job.after) for job in waiting)
+            print(
+                f"[{time.perf_counter() - begin:6.0f}s] {verdict} {key}: {len(results)} done, "
+                f"{len(in_flight) + queued} running or queued, {len(failed)} failed, "
+                f"{len(waiting) - queued} waiting",
+                flush=True,
+            )
+
+        while waiting or in_flight:
+            for job in [job for job in waiting if any(k in failed_keys for k in job.after)]:
+                waiting.remove(job)  # a dependency failed: it cannot run
+                failed.append(f"{job.key}: a run it needs failed")
+                failed_keys.add(job.key)
+                report("FAILED", job.key)
+            room = int(ray.cluster_resources().get("CPU", 1) // options.cpus_per_run)
+            ready = [job for job in waiting if all(k in results for k in job.after)]
+            for job in by_priority(ready, jobs)[: max(1, room) - len(in_flight)]:
+                waiting.remove(job)
+                ref = remote.remote(job.run, *[results[key] for key in job.after])
+                in_flight[ref] = job.key
+            if not in_flight:
+                continue
+            done, _ = ray.wait(list(in_flight), num_returns=1)
+            key = in_flight.pop(done[0])
             try:
                 results[key] = ray.get(done[0])
                 verdict = "done"
@@ -198,18 +240,7 @@ def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
                 failed.append(f"{key}: {type(error).__name__}")
                 failed_keys.add(key)
                 verdict = "FAILED"
-            finished = set(results) | failed_keys
-            running = sum(
-                1
-                for job in jobs
-                if job.key not in finished and all(key in results for key in job.after)
-            )
-            print(
-                f"[{time.perf_counter() - begin:6.0f}s] {verdict} {key}: {len(results)} done, "
-                f"{running} running or queued, {len(failed)} failed, "
-                f"{len(jobs) - len(finished) - running} waiting",
-                flush=True,
-            )
+            report(verdict, key)
         if failed:
             raise RuntimeError(f"{len(failed)} runs failed: " + "; ".join(failed))
         return results

@@ -104,6 +104,26 @@ def test_chains_are_dependencies_on_ray(tmp_path):
         grid.run_jobs([jobs[2]])
 
 
+def test_the_ready_job_with_the_longest_chain_after_it_goes_first(tmp_path):
+    def job(key, *after):
+        return grid.Job(key, functools.partial(_record, os.devnull, key), after)
+
+    # Three one-run jobs listed before a chain c0 -> c1 -> c2 (c1 also needs x).
+    jobs = [job("x"), job("y"), job("z"), job("c0"), job("c1", "c0", "x"), job("c2", "c1")]
+    assert grid.chain_lengths(jobs) == {"x": 3, "y": 1, "z": 1, "c0": 3, "c1": 2, "c2": 1}
+    ready = [j for j in jobs if not j.after]
+    assert [j.key for j in grid.by_priority(ready, jobs)] == ["x", "c0", "y", "z"]
+    # On Ray the same grid runs every job once, each after its dependencies.
+    log = str(tmp_path / "log.jsonl")
+    jobs = [grid.Job(j.key, functools.partial(_record, log, j.key), j.after) for j in jobs]
+    assert grid.run_jobs(jobs, grid.RayOptions(ray=True)) == {j.key: j.key for j in jobs}
+    lines = [json.loads(line) for line in open(log)]
+    start = {r["name"]: r["start"] for r in lines if "start" in r}
+    end = {r["name"]: r["end"] for r in lines if "end" in r}
+    assert len(start) == 6
+    assert start["c1"] >= max(end["c0"], end["x"]) and start["c2"] >= end["c1"]
+
+
 def test_a_worker_killed_mid_run_resumes_on_another_with_every_epoch_once(tmp_path):
     pid_file = tmp_path / "pid"
     study = _study(tmp_path, seeds=(0,), epochs=6, ray=True)

@@ -124,6 +124,23 @@ def test_the_ready_job_with_the_longest_chain_after_it_goes_first(tmp_path):
     assert start["c1"] >= max(end["c0"], end["x"]) and start["c2"] >= end["c1"]
 
 
+def _fail(dependencies):
+    raise OSError("disk full")
+
+
+def test_a_failed_run_fails_the_runs_that_need_it_and_nothing_else(tmp_path):
+    log = str(tmp_path / "log.jsonl")
+    jobs = [
+        grid.Job("bad", _fail),
+        grid.Job("after_bad", functools.partial(_record, log, "after_bad"), ("bad",)),
+        grid.Job("other", functools.partial(_record, log, "other")),
+    ]
+    with pytest.raises(RuntimeError, match="2 runs failed: .*bad: .*after_bad: a run it needs"):
+        grid.run_jobs(jobs, grid.RayOptions(ray=True))
+    started = [json.loads(line)["name"] for line in open(log) if "start" in line]
+    assert started == ["other"]
+
+
 def test_a_worker_killed_mid_run_resumes_on_another_with_every_epoch_once(tmp_path):
     pid_file = tmp_path / "pid"
     study = _study(tmp_path, seeds=(0,), epochs=6, ray=True)

@@ -187,11 +187,11 @@ def chain_lengths(jobs: Sequence[Job]) -> dict[str, int]:
     return length
 
 
-def by_priority(ready: Sequence[Job], jobs: Sequence[Job]) -> list[Job]:
-    """The ready jobs, the one with the longest chain after it first (a grid's last hours are
-    not one chain on one core while the others idle), then in the grid's order."""
-    length, order = chain_lengths(jobs), {job.key: i for i, job in enumerate(jobs)}
-    return sorted(ready, key=lambda job: (-length[job.key], order[job.key]))
+def by_priority(jobs: Sequence[Job]) -> list[Job]:
+    """The jobs, those with the longest chain after them first (a grid's last hours are not
+    one chain on one core while the others idle), then in the grid's order."""
+    length = chain_lengths(jobs)
+    return sorted(jobs, key=lambda job: -length[job.key])  # stable: the grid's order next
 
 
 def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
@@ -205,7 +205,7 @@ def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
     try:
         remote = ray.remote(num_cpus=options.cpus_per_run, max_retries=options.RETRIES)(_execute)
         results, failed, failed_keys = {}, [], set()
-        waiting, in_flight = list(jobs), {}
+        waiting, in_flight = by_priority(jobs), {}  # the ready ones are started in this order
         begin = time.perf_counter()
 
         def report(verdict, key):
@@ -225,7 +225,7 @@ def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:
                 report("FAILED", job.key)
             room = int(ray.cluster_resources().get("CPU", 1) // options.cpus_per_run)
             ready = [job for job in waiting if all(k in results for k in job.after)]
-            for job in by_priority(ready, jobs)[: max(1, room) - len(in_flight)]:
+            for job in ready[: max(1, room) - len(in_flight)]:
                 waiting.remove(job)
                 ref = remote.remote(job.run, *[results[key] for key in job.after])
                 in_flight[ref] = job.key

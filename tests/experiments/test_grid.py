@@ -111,8 +111,8 @@ def test_the_ready_job_with_the_longest_chain_after_it_goes_first(tmp_path):
     # Three one-run jobs listed before a chain c0 -> c1 -> c2 (c1 also needs x).
     jobs = [job("x"), job("y"), job("z"), job("c0"), job("c1", "c0", "x"), job("c2", "c1")]
     assert grid.chain_lengths(jobs) == {"x": 3, "y": 1, "z": 1, "c0": 3, "c1": 2, "c2": 1}
-    ready = [j for j in jobs if not j.after]
-    assert [j.key for j in grid.by_priority(ready, jobs)] == ["x", "c0", "y", "z"]
+    ready = [j.key for j in grid.by_priority(jobs) if not j.after]
+    assert ready == ["x", "c0", "y", "z"]
     # On Ray the same grid runs every job once, each after its dependencies.
     log = str(tmp_path / "log.jsonl")
     jobs = [grid.Job(j.key, functools.partial(_record, log, j.key), j.after) for j in jobs]

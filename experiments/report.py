@@ -57,7 +57,7 @@ def main(config: ReportConfig) -> str:
             c for c in task_transfer.CONDITIONS if any((path / c).glob("seed_*/metrics.jsonl"))
         )
         study = task_transfer.TaskTransferConfig(
-            source=path.name.removeprefix("from_"),
+            **task_transfer.parse_name(path.name),
             target=path.parent.parent.name,
             learner=learner,
             conditions=present,

@@ -19,6 +19,16 @@ conditions are a grid (`experiments.grid`: sequential, or on Ray with `--ray`), 
 after the source run it carries from. The report (`task_transfer.md` / `.csv`: steps and minutes
 to the thresholds per condition, median [min, max] over seeds; `task_transfer.png`: the curves;
 a video per condition of seed 0) is rebuilt from the runs' metrics alone (`--report-only`).
+
+Fused CVAEs: `--also-from hand_pen_rotate` fuses the CVAEs of further source tasks with the
+source's into the one prior of (c) and (d) (`--fusion ensemble` or `distilled`,
+agents/cvae/fusion.py); the policy of (b) and (d) is still the source's. Each further task gets
+its own source runs (or one given run each, `--also-from-runs`), and the study lives in
+`from_<source>+<further>..._<fusion>/`, whose report sets the single-source study's runs of the
+same pair beside its own where they exist (the held-out-task comparison):
+
+    python -m experiments.task_transfer --source hand_block_rotate_z --also-from hand_pen_rotate \
+        --target hand_egg_rotate --conditions cvae
 """
 
 import csv
@@ -57,6 +67,14 @@ class TaskTransferConfig(grid.RayOptions, guidance.GuidanceOptions):
     source_run: pathlib.Path | None = None
     """One run of the source task (with a CVAE) to carry from for every seed; None: a source
     run per seed, trained by the study."""
+    also_from: tuple[str, ...] = ()
+    """Further source tasks whose CVAEs are fused with the source's into the prior of (c) and
+    (d); empty: the source's CVAE alone."""
+    also_from_runs: tuple[pathlib.Path, ...] = ()
+    """One run (with a CVAE) of each `also_from` task, in order, for every seed; empty: source
+    runs per seed, trained by the study."""
+    fusion: Literal["ensemble", "distilled"] = "ensemble"
+    """How several source CVAEs become one prior (with `also_from`)."""
     source_epochs: int = 12
     """Epochs of each source run the study trains."""
     epochs: int = 12
@@ -91,8 +109,33 @@ class TaskTransferConfig(grid.RayOptions, guidance.GuidanceOptions):
         return "" if self.learner == "ddpg" else f"_{self.learner}"
 
     @property
+    def name(self) -> str:
+        """The study's folder name: `from_<source>`, or with further sources fused
+        `from_<source>+<further>..._<fusion>`."""
+        if not self.also_from:
+            return f"from_{self.source}"
+        return "from_" + "+".join((self.source, *self.also_from)) + f"_{self.fusion}"
+
+    @property
     def study_dir(self) -> pathlib.Path:
-        return self.run_root / self.target / f"task_transfer{self.suffix}" / f"from_{self.source}"
+        return self.run_root / self.target / f"task_transfer{self.suffix}" / self.name
+
+    @property
+    def sources(self) -> tuple[tuple[str, pathlib.Path | None], ...]:
+        """(task, the given run or None: one per seed, trained here) of every source task, the
+        policy's source first."""
+        given = self.also_from_runs or (None,) * len(self.also_from)
+        return ((self.source, self.source_run), *zip(self.also_from, given, strict=True))
+
+
+def parse_name(name: str) -> dict:
+    """The source fields of a study folder's name (`TaskTransferConfig.name`'s inverse)."""
+    tasks = name.removeprefix("from_")
+    if "+" not in tasks:
+        return {"source": tasks}
+    tasks, _, fusion = tasks.rpartition("_")
+    source, *further = tasks.split("+")
+    return {"source": source, "also_from": tuple(further), "fusion": fusion}
 
 
 def _train_config(study: TaskTransferConfig, cvae: CVAEConfig, **settings) -> TrainConfig:
@@ -106,76 +149,99 @@ def _train_config(study: TaskTransferConfig, cvae: CVAEConfig, **settings) -> Tr
     )
 
 
-def source_config(study: TaskTransferConfig, seed: int) -> TrainConfig:
-    """The source run of a seed: vanilla HER with a CVAE that learns and does not guide."""
+def source_config(study: TaskTransferConfig, seed: int, task: str | None = None) -> TrainConfig:
+    """The source run of a seed (of the source task, or of `task`, a further one): vanilla HER
+    with a CVAE that learns and does not guide."""
     return _train_config(
         study,
         CVAEConfig(enabled=True),
-        task=study.source,
+        task=task or study.source,
         seed=seed,
         experiment=SOURCE + study.suffix,
         epochs=study.source_epochs,
     )
 
 
-def condition_config(study: TaskTransferConfig, condition: str, seed: int, source) -> TrainConfig:
-    """The TrainConfig of one condition of one seed, carrying from the `source` run."""
-    cvae = study.cvae_config(condition in ("cvae", "both"), (str(source),))
+def condition_config(
+    study: TaskTransferConfig, condition: str, seed: int, source, *further
+) -> TrainConfig:
+    """The TrainConfig of one condition of one seed, carrying from the `source` run (and
+    fusing the CVAEs of the `further` source runs with its own)."""
+    cvae = study.cvae_config(condition in ("cvae", "both"), tuple(map(str, (source, *further))))
+    if further:
+        cvae = dataclasses.replace(cvae, fusion=study.fusion)
     return _train_config(
         study,
         cvae,
         task=study.target,
         seed=seed,
-        experiment=f"task_transfer{study.suffix}/from_{study.source}/{condition}",
+        experiment=f"task_transfer{study.suffix}/{study.name}/{condition}",
         epochs=study.epochs,
         init_from=pathlib.Path(source) if condition in ("policy", "both") else None,
     )
 
 
-def _source_run(study, seed: int, train_fn, dependencies=()) -> str:
+def _source_run(study, seed: int, train_fn, task=None, dependencies=()) -> str:
     del dependencies
-    return grid.train_run(grid.threads_for(study, source_config(study, seed)), train_fn)
+    return grid.train_run(grid.threads_for(study, source_config(study, seed, task)), train_fn)
 
 
-def _condition_run(study, condition: str, seed: int, train_fn, sources) -> str:
-    source = study.source_run
-    if source is None and condition != "scratch":
-        (source,) = sources
-    config = grid.threads_for(study, condition_config(study, condition, seed, source))
+def _condition_run(study, condition: str, seed: int, train_fn, trained) -> str:
+    runs = []
+    if condition != "scratch":
+        trained = iter(trained)  # the trained source runs, in the order of `study.sources`
+        runs = [given if given is not None else next(trained) for _, given in study.sources]
+    config = grid.threads_for(study, condition_config(study, condition, seed, *runs or (None,)))
     return grid.train_run(config, train_fn)
 
 
 def jobs(study: TaskTransferConfig, train_fn=None) -> list[grid.Job]:
-    """The grid: each seed's source run (unless `--source-run`), then its conditions."""
+    """The grid: each seed's source runs (of the tasks without a given run), then its
+    conditions."""
     out = []
     for seed in study.seeds:
-        after = ()
-        if study.source_run is None and any(c != "scratch" for c in study.conditions):
-            key = str(source_config(study, seed).run_dir)
-            out.append(grid.Job(key, functools.partial(_source_run, study, seed, train_fn)))
-            after = (key,)
+        after = []
+        if any(c != "scratch" for c in study.conditions) or study.source_only:
+            for task, given in study.sources:
+                if given is not None:
+                    continue
+                key = str(source_config(study, seed, task).run_dir)
+                out.append(
+                    grid.Job(key, functools.partial(_source_run, study, seed, train_fn, task))
+                )
+                after.append(key)
         if study.source_only:
             continue
         for condition in study.conditions:
             key = str(study.study_dir / condition / f"seed_{seed}")
             run = functools.partial(_condition_run, study, condition, seed, train_fn)
-            out.append(grid.Job(key, run, after if condition != "scratch" else ()))
+            out.append(grid.Job(key, run, tuple(after) if condition != "scratch" else ()))
     return out
 
 
 def _check(study: TaskTransferConfig) -> None:
     import tasks
 
-    for name in (study.source, study.target):
+    names = (study.source, *study.also_from)
+    for name in (*names, study.target):
         if name not in tasks.ALL:
             tasks.make_task(name)  # raises, naming close matches
-    if study.source == study.target:
-        raise ValueError(f"source and target are the same task ({study.source})")
+    if study.target in names:
+        raise ValueError(f"source and target are the same task ({study.target})")
+    if len(set(names)) < len(names):
+        raise ValueError(f"a source task is named twice: {' '.join(names)}")
+    if study.also_from_runs and len(study.also_from_runs) != len(study.also_from):
+        raise ValueError(
+            f"--also-from-runs gives {len(study.also_from_runs)} runs for "
+            f"{len(study.also_from)} --also-from tasks; give one per task, or none"
+        )
     if study.source_only and study.source_run is not None:
         raise ValueError("--source-only trains the source runs; it excludes --source-run")
-    if study.source_run is not None:
-        if not (study.source_run / "checkpoints" / io.CVAE).exists():
-            raise FileNotFoundError(f"--source-run {study.source_run} has no saved CVAE")
+    for flag, run in (("--source-run", study.source_run),) + tuple(
+        ("--also-from-runs", run) for run in study.also_from_runs
+    ):
+        if run is not None and not (run / "checkpoints" / io.CVAE).exists():
+            raise FileNotFoundError(f"{flag} {run} has no saved CVAE")
 
 
 def main(study: TaskTransferConfig, train_fn=None) -> str:
@@ -191,23 +257,30 @@ def report(study: TaskTransferConfig) -> str:
     """Writes the table (Markdown, CSV), the curves and the videos from the runs' metrics."""
     out = study.study_dir
     folders, rows = [], []
-    sources = study.run_root / study.source / (SOURCE + study.suffix)
-    if study.source_run is None and any(sources.glob("seed_*/metrics.jsonl")):
-        try:
-            row = summarize.summarize(sources, study.thresholds, skip_unevaluated=True)
-            rows.append({**row, "path": f"source: {study.source}"})
-        except ValueError:
-            pass
-    for condition in study.conditions:
-        folder = out / condition
+    for task, given in study.sources:
+        sources = study.run_root / task / (SOURCE + study.suffix)
+        if given is None and any(sources.glob("seed_*/metrics.jsonl")):
+            try:
+                row = summarize.summarize(sources, study.thresholds, skip_unevaluated=True)
+                rows.append({**row, "path": f"source: {task}"})
+            except ValueError:
+                pass
+    beside = []  # the single-source study's runs beside a fused one's
+    if study.also_from:
+        single = dataclasses.replace(study, also_from=(), also_from_runs=())
+        label = f"from {study.source} alone"
+        beside = [(f"{c} ({label})", single.study_dir / c) for c in CONDITIONS]
+    label = f" ({'+'.join(study.also_from)} fused, {study.fusion})" if study.also_from else ""
+    ours = [(f"{condition}{label}", out / condition) for condition in study.conditions]
+    for name, folder in beside + ours:
         if not any(folder.glob("seed_*/metrics.jsonl")):
             continue
         try:
             row = summarize.summarize(folder, study.thresholds, skip_unevaluated=True)
         except ValueError:  # no seed evaluated yet
             continue
-        rows.append({**row, "path": f"{study.target}: {condition}"})
-        folders.append((condition, folder))
+        rows.append({**row, "path": f"{study.target}: {name}"})
+        folders.append((name, folder))
     if not folders:
         raise FileNotFoundError(f"no runs of this study under {out}")
     table = summarize.markdown(rows, study.thresholds)
@@ -229,13 +302,15 @@ def report(study: TaskTransferConfig) -> str:
         [folder for _, folder in folders],
         out / "task_transfer.png",
         [condition for condition, _ in folders],
-        title=f"{study.source} -> {study.target}",
+        title=f"{' + '.join((study.source, *study.also_from))} -> {study.target}",
     )
     if study.video:
         from experiments import evaluate
 
-        for condition, folder in folders:
-            video = out / f"{condition}.mp4"
+        for _, folder in folders:
+            if not folder.is_relative_to(out):
+                continue  # the single-source study's runs have their own report
+            video = out / f"{folder.name}.mp4"
             best = folder / "seed_0" / "checkpoints" / io.BEST
             if not video.exists() and best.exists():
                 evaluate.main(

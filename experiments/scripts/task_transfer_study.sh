@@ -7,6 +7,10 @@
 #     THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
 #   SOURCE=fetch_push TARGET=fetch_pick_and_place EPOCHS=12 SOURCE_EPOCHS=12 \
 #     bash experiments/scripts/task_transfer_study.sh
+# Fused against single-source on a held-out task (after the cube -> egg study above, whose
+# source run and (a), (c) it sets beside its own; FUSION=ensemble or distilled):
+#   SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate TARGET=hand_egg_rotate CONDITIONS=cvae \
+#     EPOCHS=5 SOURCE_EPOCHS=8 THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
 # Budgets: an epoch is 50 cycles x 38 episodes (95k steps on Fetch, 190k on the hand, about
 # 1 and 5 minutes here). Resumable: rerun the same command. Kept results go to
 # experiments/results/.
@@ -15,16 +19,28 @@ cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 SOURCE=${SOURCE:-fetch_push}
 TARGET=${TARGET:-fetch_pick_and_place}
+# The published recipe unless PRESET says otherwise: `fast` is measured on fetch_push only.
 PRESET=${PRESET:-published}
+ALSO_FROM=${ALSO_FROM:-}
+FUSION=${FUSION:-ensemble}
 source_run=runs/$SOURCE/task_transfer_source/seed_0
+fused=() further=() given=() study=from_$SOURCE
+if [ -n "$ALSO_FROM" ]; then
+  fused=(--also-from $ALSO_FROM --fusion "$FUSION")
+  for task in $ALSO_FROM; do further+=("runs/$task/task_transfer_source/seed_0"); done
+  given=(--also-from-runs "${further[@]}")
+  study=from_${SOURCE}+${ALSO_FROM// /+}_$FUSION
+fi
 $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
-  --seeds 0 --source-only --source-epochs "${SOURCE_EPOCHS:-12}"
-$PY -m experiments.keep "$source_run"
+  "${fused[@]}" --seeds 0 --source-only --source-epochs "${SOURCE_EPOCHS:-12}"
+for run in "$source_run" "${further[@]}"; do $PY -m experiments.keep "$run"; done
 for seed in ${SEEDS:-0 1 2}; do
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
+    "${fused[@]}" "${given[@]}" \
+    --conditions ${CONDITIONS:-scratch policy cvae both} \
     --seeds "$seed" --source-run "$source_run" --epochs "${EPOCHS:-12}" \
     --thresholds ${THRESHOLDS:-0.5 0.9} --no-video
-  $PY -m experiments.keep "runs/$TARGET/task_transfer/from_$SOURCE"
+  $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
 done
-$PY -m experiments.report "experiments/results/$TARGET/task_transfer/from_$SOURCE" \
+$PY -m experiments.report "experiments/results/$TARGET/task_transfer/$study" \
   --thresholds ${THRESHOLDS:-0.5 0.9}

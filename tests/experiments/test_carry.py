@@ -131,6 +131,64 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
         task_transfer.main(dataclasses.replace(study, target="fetch_reach"))
 
 
+def test_a_fused_task_transfer_study_sets_the_single_source_runs_beside_its_own(tmp_path):
+    import json
+
+    from experiments import report, task_transfer
+
+    order = []
+
+    def train_fn(config):
+        order.append((config.task, config.experiment))
+        return train(config, progress=False)
+
+    single = task_transfer.TaskTransferConfig(
+        source="fetch_reach",
+        target="fetch_pick_and_place",
+        seeds=(0,),
+        conditions=("cvae",),
+        source_epochs=1,
+        epochs=1,
+        num_envs=2,
+        batch_size=32,
+        n_batches=2,
+        hidden_sizes=(16, 16),
+        eval_episodes=2,
+        cycles_per_epoch=2,
+        run_root=tmp_path,
+        video=False,
+    )
+    task_transfer.main(single, train_fn=train_fn)
+    fused = dataclasses.replace(single, also_from=("fetch_push",), fusion="ensemble")
+    order.clear()
+    table = task_transfer.main(fused, train_fn=train_fn)
+    # The reach source run is the single study's (kept); push gets its own, then the fused run.
+    name = "from_fetch_reach+fetch_push_ensemble"
+    assert order == [
+        ("fetch_push", "task_transfer_source"),
+        ("fetch_pick_and_place", f"task_transfer/{name}/cvae"),
+    ]
+    out = tmp_path / "fetch_pick_and_place" / "task_transfer" / name
+    saved = json.loads((out / "cvae" / "seed_0" / "config.json").read_text())["agent"]["cvae"]
+    sources = [
+        str(tmp_path / t / "task_transfer_source" / "seed_0") for t in ("fetch_reach", "fetch_push")
+    ]
+    assert saved["init_from"] == sources and saved["fusion"] == "ensemble"
+    for row in (
+        "source: fetch_push",
+        "cvae (from fetch_reach alone)",
+        "cvae (fetch_push fused, ensemble)",
+    ):
+        assert row in table, row
+    # The report rebuilds it from the folder's name and the metrics alone.
+    (out / "task_transfer.md").unlink()
+    assert "cvae (fetch_push fused, ensemble)" in report.main(report.ReportConfig(path=out))
+    with pytest.raises(ValueError, match="gives 2 runs for 1 --also-from"):
+        task_transfer.main(dataclasses.replace(fused, also_from_runs=(out, out)))
+    with pytest.raises(ValueError, match="named twice"):
+        task_transfer.main(dataclasses.replace(fused, also_from=("fetch_reach",)))
+
+
 @pytest.fixture(scope="module")
 def member_runs(tmp_path_factory):
     """Two tiny fetch_reach runs with a CVAE each (seeds 0 and 1)."""

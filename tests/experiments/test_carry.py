@@ -75,20 +75,13 @@ def test_tasks_that_share_no_feature_are_one_clear_error(tmp_path):
     assert not target.run_dir.exists()
 
 
-def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
+def _tiny_study(tmp_path, **settings):
+    """A cross-task study from fetch_reach with tiny budgets."""
     from experiments import task_transfer
 
-    order = []
-
-    def train_fn(config):
-        order.append((config.task, config.experiment, config.seed))
-        return train(config, progress=False)
-
-    study = task_transfer.TaskTransferConfig(
+    tiny = dict(
         source="fetch_reach",
-        target="fetch_push",
         seeds=(0,),
-        conditions=("both",),
         source_epochs=1,
         epochs=1,
         num_envs=2,
@@ -98,8 +91,27 @@ def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
         eval_episodes=2,
         cycles_per_epoch=2,
         run_root=tmp_path,
-        video=True,
+        video=False,
     )
+    return task_transfer.TaskTransferConfig(**{**tiny, **settings})
+
+
+def _recording_train(order, seed=False):
+    """`train`, appending each run's (task, experiment[, seed]) to `order` first."""
+
+    def train_fn(config):
+        order.append((config.task, config.experiment) + ((config.seed,) if seed else ()))
+        return train(config, progress=False)
+
+    return train_fn
+
+
+def test_task_transfer_runs_end_to_end_through_a_feature_map(tmp_path):
+    from experiments import task_transfer
+
+    order = []
+    train_fn = _recording_train(order, seed=True)
+    study = _tiny_study(tmp_path, target="fetch_push", conditions=("both",), video=True)
     table = task_transfer.main(study, train_fn=train_fn)
     assert order[0] == ("fetch_reach", "task_transfer_source", 0)
     assert [o[1].split("/")[-1] for o in order[1:]] == ["both"]
@@ -137,27 +149,8 @@ def test_a_fused_task_transfer_study_sets_the_single_source_runs_beside_its_own(
     from experiments import report, task_transfer
 
     order = []
-
-    def train_fn(config):
-        order.append((config.task, config.experiment))
-        return train(config, progress=False)
-
-    single = task_transfer.TaskTransferConfig(
-        source="fetch_reach",
-        target="fetch_pick_and_place",
-        seeds=(0,),
-        conditions=("cvae",),
-        source_epochs=1,
-        epochs=1,
-        num_envs=2,
-        batch_size=32,
-        n_batches=2,
-        hidden_sizes=(16, 16),
-        eval_episodes=2,
-        cycles_per_epoch=2,
-        run_root=tmp_path,
-        video=False,
-    )
+    train_fn = _recording_train(order)
+    single = _tiny_study(tmp_path, target="fetch_pick_and_place", conditions=("cvae",))
     task_transfer.main(single, train_fn=train_fn)
     fused = dataclasses.replace(single, also_from=("fetch_push",), fusion="ensemble")
     order.clear()

@@ -11,6 +11,7 @@
 # source run and (a), (c) it sets beside its own; FUSION=ensemble or distilled):
 #   SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate TARGET=hand_egg_rotate CONDITIONS=cvae \
 #     EPOCHS=5 SOURCE_EPOCHS=8 THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
+# RAY=1 runs every seed's conditions as one grid on local Ray, two runs side by side.
 # Budgets: an epoch is 50 cycles x 38 episodes (95k steps on Fetch, 190k on the hand, about
 # 1 and 5 minutes here). Resumable: rerun the same command. Kept results go to
 # experiments/results/.
@@ -34,13 +35,32 @@ fi
 $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
   "${fused[@]}" --seeds 0 --source-only --source-epochs "${SOURCE_EPOCHS:-12}"
 for run in "$source_run" "${further[@]}"; do $PY -m experiments.keep "$run"; done
+conditions=(--conditions ${CONDITIONS:-scratch policy cvae both})
+if [ -n "${RAY:-}" ]; then
+  # Every seed's conditions as one grid on a local Ray instance (two runs at a time here, one
+  # thread each), finished runs kept every KEEP_EVERY minutes (default 30) while it runs.
+  (
+    while sleep $((60 * ${KEEP_EVERY:-30})); do
+      [ -d "runs/$TARGET/task_transfer/$study" ] && $PY -m experiments.keep "runs/$TARGET/task_transfer/$study" || true
+    done
+  ) &
+  keeper=$!
+  trap 'kill $keeper 2>/dev/null' EXIT
+  # shellcheck disable=SC2086
+  $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
+    "${fused[@]}" "${given[@]}" "${conditions[@]}" --seeds ${SEEDS:-0 1 2} --ray \
+    --source-run "$source_run" --epochs "${EPOCHS:-12}" --thresholds ${THRESHOLDS:-0.5 0.9} \
+    --no-video
+  $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
+else
 for seed in ${SEEDS:-0 1 2}; do
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
     "${fused[@]}" "${given[@]}" \
-    --conditions ${CONDITIONS:-scratch policy cvae both} \
+    "${conditions[@]}" \
     --seeds "$seed" --source-run "$source_run" --epochs "${EPOCHS:-12}" \
     --thresholds ${THRESHOLDS:-0.5 0.9} --no-video
   $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
 done
+fi
 $PY -m experiments.report "experiments/results/$TARGET/task_transfer/$study" \
   --thresholds ${THRESHOLDS:-0.5 0.9}

@@ -8,6 +8,12 @@ Checkpoints and videos stay behind. A run that has not finished (its metrics sto
 configured last epoch and no budget or success stop was reached, `io.run_finished`) is a run
 still training or one that was killed: it is skipped and named, so the kept results never hold a
 curve cut short as if it were whole; `--partial` keeps it all the same.
+
+A run kept before and trained again (its run directory lost and rebuilt: training is
+deterministic for a config and seed on one machine) leaves the kept copy as it is when its curve
+is the same but for the machine's timings, so the minutes a report quotes stay those of the
+first run; a curve that differs replaces the kept one, with a line naming the first epoch that
+differs (the old copy stays in git's history).
 """
 
 import dataclasses
@@ -54,6 +60,39 @@ def unfinished(run: pathlib.Path) -> str | None:
     return f"{done} of {saved['epochs']} epochs"
 
 
+def differs(kept: list[dict], new: list[dict]) -> str | None:
+    """Where two curves of one run differ ("epoch 3: eval/success_rate 0.3 kept, 0.28 now"),
+    ignoring the fields that time the machine (`wall_clock`, `time/...`); None when the same."""
+
+    def learning(record: dict) -> dict:
+        return {k: v for k, v in record.items() if k != "wall_clock" and not k.startswith("time/")}
+
+    for kept_record, new_record in zip(kept, new, strict=False):
+        a, b = learning(kept_record), learning(new_record)
+        if a != b:
+            key = next(k for k in sorted(a.keys() | b.keys()) if a.get(k) != b.get(k))
+            epoch = kept_record.get("epoch", "?")
+            return f"epoch {epoch}: {key} {a.get(key)} kept, {b.get(key)} now"
+    if len(kept) != len(new):
+        return f"{len(kept)} epochs kept, {len(new)} now"
+    return None
+
+
+def _same_as_kept(run: pathlib.Path, target: pathlib.Path) -> bool:
+    """Whether `target` already keeps `run`'s curve; says so, or what differs."""
+    if not (target / "metrics.jsonl").exists():
+        return False
+    try:
+        why = differs(io.read_metrics(target), io.read_metrics(run))
+    except ValueError as error:  # a damaged kept copy: replaced
+        why = str(error)
+    if why is None:
+        print(f"unchanged {target}: the same curve as kept (timings aside)")
+        return True
+    print(f"replaced {target}: its curve differs from the kept one ({why})")
+    return False
+
+
 def main(config: KeepConfig) -> list[pathlib.Path]:
     root = config.run_root.resolve()
     copied = []
@@ -74,8 +113,9 @@ def main(config: KeepConfig) -> list[pathlib.Path]:
                 raise ValueError(f"{run} is not below --run-root {config.run_root}") from None
             target = config.results / relative
             target.mkdir(parents=True, exist_ok=True)
+            same = _same_as_kept(run, target)
             for name in KEPT:
-                if (run / name).exists():
+                if (run / name).exists() and not (same and (target / name).exists()):
                     shutil.copy2(run / name, target / name)
                     copied.append(target / name)
     print(f"kept {len(copied)} files under {config.results}")

@@ -174,6 +174,39 @@ def test_keep_skips_a_run_that_has_not_finished(tmp_path, capsys):
     assert len([p for p in copied if p.name == "metrics.jsonl"]) == 4
 
 
+def test_keep_leaves_a_kept_run_trained_again_alone_unless_its_curve_differs(tmp_path, capsys):
+    from experiments import keep
+
+    run = tmp_path / "runs" / "study" / "scratch" / "seed_0"
+    run.mkdir(parents=True)
+    (run / "config.json").write_text(json.dumps({"epochs": 2, "resume": False}))
+
+    def write(values, seconds):
+        records = [
+            {"epoch": i, "wall_clock": seconds * (i + 1), "time/learner": seconds, "eval/x": v}
+            for i, v in enumerate(values)
+        ]
+        (run / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+
+    options = dict(paths=(run,), run_root=tmp_path / "runs", results=tmp_path / "results")
+    kept = tmp_path / "results" / "study" / "scratch" / "seed_0"
+    write([0.1, 0.3], seconds=60.0)
+    keep.main(keep.KeepConfig(**options))
+    first = (kept / "metrics.jsonl").read_text()
+    # Trained again after its run directory was lost: the same curve, other minutes.
+    write([0.1, 0.3], seconds=75.0)
+    (run / "config.json").write_text(json.dumps({"epochs": 2, "resume": True}))
+    assert keep.main(keep.KeepConfig(**options)) == []
+    assert (kept / "metrics.jsonl").read_text() == first
+    assert json.loads((kept / "config.json").read_text())["resume"] is False
+    assert "unchanged" in capsys.readouterr().out
+    # A curve that differs replaces the kept one and says where.
+    write([0.1, 0.25], seconds=75.0)
+    assert len(keep.main(keep.KeepConfig(**options))) == 2
+    assert "epoch 1: eval/x 0.3 kept, 0.25 now" in capsys.readouterr().out
+    assert json.loads((kept / "metrics.jsonl").read_text().splitlines()[1])["eval/x"] == 0.25
+
+
 def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     study = goal_transfer.GoalTransferConfig(task="fetch_reach", learner="sac", run_root=tmp_path)
     config = goal_transfer.run_config(

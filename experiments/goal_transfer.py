@@ -29,6 +29,7 @@ import dataclasses
 import functools
 import json
 import pathlib
+import shutil
 from typing import Literal
 
 import numpy as np
@@ -106,6 +107,12 @@ class GoalTransferConfig(grid.RayOptions, guidance.GuidanceOptions):
     """Root of the runs."""
     report_only: bool = False
     """Train nothing: rebuild the report from the runs that exist."""
+    restore_kept: bool = False
+    """Before the grid runs, copy the kept results (--results) of the runs whose checkpoints
+    nothing left to train needs back below the run root, so they count as done and are not
+    trained again (after the run root was lost, or on a fresh clone)."""
+    results: pathlib.Path = pathlib.Path("experiments/results")
+    """Where kept results live (`experiments.keep`), for --restore-kept."""
     video: bool = True
     """Render a video per condition of the last setting's seed-0 run (needs its checkpoint)."""
     list: bool = False
@@ -270,6 +277,52 @@ def jobs(study: GoalTransferConfig, train_fn=None) -> list[grid.Job]:
     return out
 
 
+CARRYING = ("best_earlier", "cvae", "both")  # conditions whose runs start from earlier ones
+
+
+def restore_kept(study: GoalTransferConfig) -> list[pathlib.Path]:
+    """Copies kept runs back below the run root where that loses nothing: a run is restored
+    when its kept copy is finished, its run directory holds no metrics, and nothing still to
+    train needs its checkpoint (every later run of each carrying chain it is in, of all five
+    conditions, is kept finished too, and a chain's last run has its standard evaluation
+    kept). Restored runs have no checkpoint, so no video. Returns the restored runs."""
+
+    def kept(path: pathlib.Path) -> pathlib.Path:
+        return study.results / path.relative_to(study.run_root)
+
+    def done(path: pathlib.Path) -> bool:
+        if path.name == STANDARD_EVAL:
+            return kept(path).exists()
+        return (kept(path) / "metrics.jsonl").exists() and keep.unfinished(kept(path)) is None
+
+    needed: dict[pathlib.Path, set] = {}  # run -> what needs its checkpoint
+    for seed in study.seeds:
+        for condition in CONDITIONS:  # all five: a later study of the others needs them too
+            chain = [
+                study.run_root
+                / study.task
+                / run_experiment(condition, index, setting, study.learner)
+                / f"seed_{seed}"
+                for index, setting in enumerate(study.setting_names)
+            ]
+            for index, run in enumerate(chain):
+                needed.setdefault(run, set())
+                if condition in CARRYING:
+                    needed[run].update(chain[index + 1 :])
+            needed[chain[-1]].add(chain[-1] / STANDARD_EVAL)
+    restored = []
+    for run, later in needed.items():
+        if (run / "metrics.jsonl").exists() or not done(run) or not all(map(done, later)):
+            continue
+        run.mkdir(parents=True, exist_ok=True)
+        for name in keep.KEPT:
+            if (kept(run) / name).exists():
+                shutil.copy2(kept(run) / name, run / name)
+        restored.append(run)
+    print(f"restored {len(restored)} kept runs below {study.run_root} (no run left needs them)")
+    return restored
+
+
 def main(study: GoalTransferConfig, train_fn=None) -> str:
     from tasks import goal_settings
 
@@ -291,6 +344,8 @@ def main(study: GoalTransferConfig, train_fn=None) -> str:
         print(text)
         return text
     study.setting_names  # noqa: B018  (raises on an unknown task or setting)
+    if study.restore_kept:
+        restore_kept(study)
     if not study.report_only:
         grid.run_jobs(jobs(study, train_fn), study)
     return report(study)

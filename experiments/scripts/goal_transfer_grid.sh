@@ -11,12 +11,16 @@
 # in order, the next ready run starting as soon as a core frees; `experiments.keep` keeps only
 # finished runs, so KEEP_EVERY (minutes, default 30) keeps the finished ones while it runs:
 #   RAY=1 SEEDS="0 1 2" nohup bash experiments/scripts/goal_transfer_grid.sh > grid.log &
+# Kept runs whose checkpoints no run left to train needs are copied back into runs/ first
+# (`--restore-kept`), so a grid whose runs/ was lost, or a fresh clone, trains only what is
+# missing; RESTORE=0 trains everything that runs/ lacks.
 # Then the report of every unit kept so far, from the kept metrics alone:
 #   python -m experiments.report experiments/results/fetch_pick_and_place/goal_transfer
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}
 TASK=${TASK:-fetch_pick_and_place}
+restore=$([ "${RESTORE:-1}" = 0 ] || echo --restore-kept)
 if [ -n "${RAY:-}" ]; then
   (
     while sleep $((60 * ${KEEP_EVERY:-30})); do
@@ -26,7 +30,7 @@ if [ -n "${RAY:-}" ]; then
   keeper=$!
   trap 'kill $keeper 2>/dev/null' EXIT
   # shellcheck disable=SC2086
-  $PY -m experiments.goal_transfer --task "$TASK" --seeds ${SEEDS:-0 1 2} --ray --video ${EXTRA:-}
+  $PY -m experiments.goal_transfer --task "$TASK" --seeds ${SEEDS:-0 1 2} --ray --video $restore ${EXTRA:-}
   $PY -m experiments.keep "runs/$TASK/goal_transfer"
   exit 0
 fi
@@ -42,7 +46,7 @@ for seed in ${SEEDS:-0 1 2}; do
     video=$([ "$seed" = 0 ] && echo --video || echo --no-video)
     # shellcheck disable=SC2086
     $PY -m experiments.goal_transfer --task "$TASK" --seeds "$seed" --conditions $conditions \
-      "$video" ${EXTRA:-}
+      "$video" $restore ${EXTRA:-}
     $PY -m experiments.keep "runs/$TASK/goal_transfer"
   done
 done

@@ -207,6 +207,47 @@ def test_keep_leaves_a_kept_run_trained_again_alone_unless_its_curve_differs(tmp
     assert json.loads((kept / "metrics.jsonl").read_text().splitlines()[1])["eval/x"] == 0.25
 
 
+def test_restore_kept_puts_back_only_runs_whose_checkpoints_nothing_left_needs(tmp_path):
+    study = goal_transfer.GoalTransferConfig(
+        task="fetch_reach",
+        seeds=(0,),
+        settings=("far_left", "far_right"),
+        run_root=tmp_path / "runs",
+        results=tmp_path / "results",
+    )
+    top = pathlib.Path("fetch_reach") / "goal_transfer"
+
+    def write(root, cell, epochs=1, records=1, evaluated=False):
+        run = root / top / cell / "seed_0"
+        run.mkdir(parents=True)
+        (run / "config.json").write_text(json.dumps({"epochs": epochs, "stop_at_success": None}))
+        lines = [json.dumps({"epoch": i, "eval/success_rate": 0.5}) for i in range(records)]
+        (run / "metrics.jsonl").write_text("".join(line + "\n" for line in lines))
+        if evaluated:
+            (run / goal_transfer.STANDARD_EVAL).write_text('{"success_rate": 1.0}\n')
+        return run
+
+    kept = study.results
+    write(kept, "scratch/0_far_left")  # best_earlier/1 starts from it, and is kept
+    write(kept, "scratch/1_far_right", evaluated=True)
+    write(kept, "best_earlier/1_far_right", evaluated=True)
+    write(kept, "cvae/0_far_left")  # both/1 starts from it, and is not kept
+    write(kept, "cvae/1_far_right")  # the chain's last run, its standard evaluation not kept
+    write(kept, "no_her/0_far_left")
+    write(kept, "no_her/1_far_right", epochs=2, evaluated=True)  # unfinished
+    existing = write(study.run_root, "no_her/0_far_left", records=0)  # never overwritten
+    restored = goal_transfer.restore_kept(study)
+    assert sorted(str(run.relative_to(study.run_root / top)) for run in restored) == [
+        "best_earlier/1_far_right/seed_0",
+        "scratch/0_far_left/seed_0",
+        "scratch/1_far_right/seed_0",
+    ]
+    assert (restored[0] / "config.json").exists()
+    assert (study.run_root / top / "scratch/1_far_right/seed_0" / "standard_eval.json").exists()
+    assert (existing / "metrics.jsonl").read_text() == ""
+    assert goal_transfer.restore_kept(study) == []  # restored once
+
+
 def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     study = goal_transfer.GoalTransferConfig(task="fetch_reach", learner="sac", run_root=tmp_path)
     config = goal_transfer.run_config(

@@ -248,22 +248,26 @@ def standard_evaluation(study, seed: int, last) -> str:
     return str(standard)
 
 
+def chain_dirs(study: GoalTransferConfig, condition: str, seed: int) -> list[pathlib.Path]:
+    """The run directories of one condition's chain for one seed, setting by setting."""
+    return [
+        study.run_root
+        / study.task
+        / run_experiment(condition, index, setting, study.learner)
+        / f"seed_{seed}"
+        for index, setting in enumerate(study.setting_names)
+    ]
+
+
 def jobs(study: GoalTransferConfig, train_fn=None) -> list[grid.Job]:
     """The study's grid: every setting of every condition's chain for every seed (a setting
     after the runs it starts from), then the standard evaluation of each chain's last run.
     Cells that are one run (setting 0 of best_earlier and scratch) are one job."""
     out, listed = [], set()
-    count = len(study.setting_names)
     for seed in study.seeds:
         for condition in study.conditions:
             chain = []
-            for index in range(count):
-                key = str(
-                    study.run_root
-                    / study.task
-                    / run_experiment(condition, index, study.setting_names[index], study.learner)
-                    / f"seed_{seed}"
-                )
+            for index, key in enumerate(map(str, chain_dirs(study, condition, seed))):
                 if key not in listed:
                     run = functools.partial(chain_run, study, condition, index, seed, train_fn)
                     out.append(grid.Job(key, run, tuple(chain)))
@@ -290,6 +294,7 @@ def restore_kept(study: GoalTransferConfig) -> list[pathlib.Path]:
     def kept(path: pathlib.Path) -> pathlib.Path:
         return study.results / path.relative_to(study.run_root)
 
+    @functools.cache  # a run is asked about once per chain it is in
     def done(path: pathlib.Path) -> bool:
         if path.name == STANDARD_EVAL:
             return kept(path).exists()
@@ -298,13 +303,7 @@ def restore_kept(study: GoalTransferConfig) -> list[pathlib.Path]:
     needed: dict[pathlib.Path, set] = {}  # run -> what needs its checkpoint
     for seed in study.seeds:
         for condition in CONDITIONS:  # all five: a later study of the others needs them too
-            chain = [
-                study.run_root
-                / study.task
-                / run_experiment(condition, index, setting, study.learner)
-                / f"seed_{seed}"
-                for index, setting in enumerate(study.setting_names)
-            ]
+            chain = chain_dirs(study, condition, seed)
             for index, run in enumerate(chain):
                 needed.setdefault(run, set())
                 if condition in CARRYING:

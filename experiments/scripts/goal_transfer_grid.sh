@@ -22,13 +22,8 @@ PY=${PY:-.venv/bin/python}
 TASK=${TASK:-fetch_pick_and_place}
 restore=$([ "${RESTORE:-1}" = 0 ] || echo --restore-kept)
 if [ -n "${RAY:-}" ]; then
-  (
-    while sleep $((60 * ${KEEP_EVERY:-30})); do
-      [ -d "runs/$TASK/goal_transfer" ] && $PY -m experiments.keep "runs/$TASK/goal_transfer" || true
-    done
-  ) &
-  keeper=$!
-  trap 'kill $keeper 2>/dev/null' EXIT
+  . experiments/scripts/keeper.sh
+  start_keeper "runs/$TASK/goal_transfer"
   # shellcheck disable=SC2086
   $PY -m experiments.goal_transfer --task "$TASK" --seeds ${SEEDS:-0 1 2} --ray --video $restore ${EXTRA:-}
   $PY -m experiments.keep "runs/$TASK/goal_transfer"

@@ -39,13 +39,8 @@ conditions=(--conditions ${CONDITIONS:-scratch policy cvae both})
 if [ -n "${RAY:-}" ]; then
   # Every seed's conditions as one grid on a local Ray instance (two runs at a time here, one
   # thread each), finished runs kept every KEEP_EVERY minutes (default 30) while it runs.
-  (
-    while sleep $((60 * ${KEEP_EVERY:-30})); do
-      [ -d "runs/$TARGET/task_transfer/$study" ] && $PY -m experiments.keep "runs/$TARGET/task_transfer/$study" || true
-    done
-  ) &
-  keeper=$!
-  trap 'kill $keeper 2>/dev/null' EXIT
+  . experiments/scripts/keeper.sh
+  start_keeper "runs/$TARGET/task_transfer/$study"
   # shellcheck disable=SC2086
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
     "${fused[@]}" "${given[@]}" "${conditions[@]}" --seeds ${SEEDS:-0 1 2} --ray \

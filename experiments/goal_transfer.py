@@ -276,7 +276,7 @@ def jobs(study: GoalTransferConfig, train_fn=None) -> list[grid.Job]:
             evaluation = f"{chain[-1]}/{STANDARD_EVAL}"
             if evaluation not in listed:
                 run = functools.partial(standard_evaluation, study, seed)
-                out.append(grid.Job(evaluation, run, (chain[-1],)))
+                out.append(grid.Job(evaluation, run, (chain[-1],), short=True))
                 listed.add(evaluation)
     return out
 

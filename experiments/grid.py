@@ -8,8 +8,8 @@ k-1). `run_jobs` runs them:
 - sequentially (the default, no Ray needed), in the order given;
 - with `--ray` on a local Ray instance, or with `--ray-address HOST:PORT` on an existing
   cluster: every job is a Ray task of `--cpus-per-run` CPUs, started once its dependencies
-  are done (the ready job with the longest chain after it first), and results land in the
-  same run directories as without Ray, where the reports read them.
+  are done (a short job first, then the ready job with the longest chain after it), and
+  results land in the same run directories as without Ray, where the reports read them.
 
 Fault tolerance comes from the runs themselves: a job whose worker dies is retried by Ray
 (`max_retries`), and a retried or restarted training job resumes from its latest checkpoint
@@ -35,11 +35,15 @@ class Job:
         run: `(results of after, in order) -> result`; runs in the driver or a Ray worker,
             so it must pickle (module-level functions and `functools.partial`s of them).
         after: keys of the jobs whose results `run` needs.
+        short: a job of minutes (an evaluation of a finished run): on Ray it starts before
+            every ready training, so the checkpoint it reads is used while it exists and its
+            result is kept with the run, not left to the grid's last hour.
     """
 
     key: str
     run: Callable
     after: tuple[str, ...] = ()
+    short: bool = False
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -188,10 +192,12 @@ def chain_lengths(jobs: Sequence[Job]) -> dict[str, int]:
 
 
 def by_priority(jobs: Sequence[Job]) -> list[Job]:
-    """The jobs, those with the longest chain after them first (a grid's last hours are not
-    one chain on one core while the others idle), then in the grid's order."""
+    """The jobs: short ones first, then those with the longest chain after them (a grid's
+    last hours are not one chain on one core while the others idle), then in the grid's
+    order."""
     length = chain_lengths(jobs)
-    return sorted(jobs, key=lambda job: -length[job.key])  # stable: the grid's order next
+    # stable: the grid's order next
+    return sorted(jobs, key=lambda job: (not job.short, -length[job.key]))
 
 
 def _run_on_ray(jobs: Sequence[Job], options: RayOptions) -> dict:

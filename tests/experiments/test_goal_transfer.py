@@ -248,6 +248,18 @@ def test_restore_kept_puts_back_only_runs_whose_checkpoints_nothing_left_needs(t
     assert goal_transfer.restore_kept(study) == []  # restored once
 
 
+def test_each_chain_ends_in_a_short_standard_evaluation_of_its_last_run(tmp_path):
+    study = goal_transfer.GoalTransferConfig(
+        task="fetch_reach", seeds=(0, 1), settings=("far_left", "far_right"), run_root=tmp_path
+    )
+    jobs = goal_transfer.jobs(study)
+    evaluations = [job for job in jobs if job.key.endswith(goal_transfer.STANDARD_EVAL)]
+    assert len(evaluations) == 2 * len(goal_transfer.CONDITIONS)
+    assert all(job.short for job in evaluations)
+    assert not any(job.short for job in jobs if job not in evaluations)
+    assert all(job.after == (job.key.rsplit("/", 1)[0],) for job in evaluations)
+
+
 def test_a_sac_study_lives_beside_the_ddpg_one(tmp_path):
     study = goal_transfer.GoalTransferConfig(task="fetch_reach", learner="sac", run_root=tmp_path)
     config = goal_transfer.run_config(

@@ -113,6 +113,9 @@ def test_the_ready_job_with_the_longest_chain_after_it_goes_first(tmp_path):
     assert grid.chain_lengths(jobs) == {"x": 3, "y": 1, "z": 1, "c0": 3, "c1": 2, "c2": 1}
     ready = [j.key for j in grid.by_priority(jobs) if not j.after]
     assert ready == ["x", "c0", "y", "z"]
+    # A short job (an evaluation) goes before every other, whatever waits on the others.
+    short = grid.Job("e", functools.partial(_record, os.devnull, "e"), (), short=True)
+    assert [j.key for j in grid.by_priority([*jobs, short])][:3] == ["e", "x", "c0"]
     # On Ray the same grid runs every job once, each after its dependencies.
     log = str(tmp_path / "log.jsonl")
     jobs = [grid.Job(j.key, functools.partial(_record, log, j.key), j.after) for j in jobs]

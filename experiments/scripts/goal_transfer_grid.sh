@@ -11,6 +11,9 @@
 # in order, the next ready run starting as soon as a core frees; `experiments.keep` keeps only
 # finished runs, so KEEP_EVERY (minutes, default 30) keeps the finished ones while it runs:
 #   RAY=1 SEEDS="0 1 2" nohup bash experiments/scripts/goal_transfer_grid.sh > grid.log &
+# A grid longer than a sitting whose runs/ may be lost between sittings runs in stages whose
+# chains fit one, so each stage's results are kept before the next (EXTRA passes options):
+#   RAY=1 SEEDS="1 2" EXTRA="--conditions scratch best_earlier no_her" bash experiments/scripts/goal_transfer_grid.sh
 # Kept runs whose checkpoints no run left to train needs are copied back into runs/ first
 # (`--restore-kept`), so a grid whose runs/ was lost, or a fresh clone, trains only what is
 # missing; RESTORE=0 trains everything that runs/ lacks.

@@ -35,7 +35,7 @@ class Job:
         run: `(results of after, in order) -> result`; runs in the driver or a Ray worker,
             so it must pickle (module-level functions and `functools.partial`s of them).
         after: keys of the jobs whose results `run` needs.
-        short: a job of minutes (an evaluation of a finished run): on Ray it starts before
+        short: a job of seconds (an evaluation of a finished run): on Ray it starts before
             every ready training, so the checkpoint it reads is used while it exists and its
             result is kept with the run, not left to the grid's last hour.
     """

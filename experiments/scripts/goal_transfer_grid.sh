@@ -14,6 +14,10 @@
 # A grid longer than a sitting whose runs/ may be lost between sittings runs in stages whose
 # chains fit one, so each stage's results are kept before the next (EXTRA passes options):
 #   RAY=1 SEEDS="1 2" EXTRA="--conditions scratch best_earlier no_her" bash experiments/scripts/goal_transfer_grid.sh
+# Ray starts the ready run with the longest chain left, so the seeds of a stage advance side by
+# side; where one seed's chains already outlast a sitting (pick-and-place (c)/(d): 5 settings of
+# about 50 minutes), stage one seed at a time (SEEDS=1), so its chains finish a sitting sooner
+# (one seed's (c)/(d) chains are still about 3.6 h of both cores: longer than a 3 h sitting).
 # Kept runs whose checkpoints no run left to train needs are copied back into runs/ first
 # (`--restore-kept`), so a grid whose runs/ was lost, or a fresh clone, trains only what is
 # missing; RESTORE=0 trains everything that runs/ lacks.

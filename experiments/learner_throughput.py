@@ -6,11 +6,12 @@
 The floor is (measured float32 matrix-multiply rate) / (FLOPs of one SGD step, from XLA's cost
 analysis of the compiled step): the most SGD steps per second the network's arithmetic allows.
 
-Variants (`--variants`): `vanilla` DDPG + HER; `variance` adds the CVAE's training step and the
-running mean of its sampled-action variance (what variance-scaled exploration adds to the
-learner); `kl` adds the CVAE's training step and the moment-matched KL term with 8 CVAE samples
-(the CVAE study's setting); `kl_mc` the Monte-Carlo KL with 8 samples of pi~ and the IWAE
-estimate (K = 8) of log p(a | s, g).
+Variants (`--variants`): `vanilla` DDPG + HER; `cvae` adds the CVAE's training step alone (a
+CVAE that learns beside the agent and guides nothing, as the transfer studies' source runs);
+`variance` adds the CVAE's training step and the running mean of its sampled-action variance
+(what variance-scaled exploration adds to the learner); `kl` adds the CVAE's training step and
+the moment-matched KL term with 8 CVAE samples (the CVAE study's setting); `kl_mc` the
+Monte-Carlo KL with 8 samples of pi~ and the IWAE estimate (K = 8) of log p(a | s, g).
 """
 
 import dataclasses
@@ -42,7 +43,7 @@ class LearnerThroughputConfig:
     (at least 1)."""
     matmul_size: int = 1024
     """Side of the square float32 matrices of the matmul-rate measurement."""
-    variants: tuple[Literal["vanilla", "variance", "kl", "kl_mc"], ...] = ("vanilla",)
+    variants: tuple[Literal["vanilla", "cvae", "variance", "kl", "kl_mc"], ...] = ("vanilla",)
     """Learners to measure (see the module docstring)."""
     cvae_batch_size: int | None = None
     """`agent.cvae.batch_size` of the CVAE variants (None: the whole batch)."""
@@ -52,6 +53,7 @@ class LearnerThroughputConfig:
 
 VARIANTS = {
     "vanilla": CVAEConfig(),
+    "cvae": CVAEConfig(enabled=True),
     "variance": CVAEConfig(enabled=True, variance_exploration=True),
     "kl": CVAEConfig(enabled=True, kl_weight=0.05, kl_samples=8),
     "kl_mc": CVAEConfig(

@@ -27,9 +27,11 @@ def test_learner_flops_count_the_cvae_and_shrink_with_its_batch():
 
     flops = {
         (variant, rows): learner_throughput.measure(256, 0, variant, rows)["flops_per_step"]
-        for variant, rows in [("vanilla", None), ("kl", None), ("kl", 64)]
+        for variant, rows in [("vanilla", None), ("cvae", None), ("kl", None), ("kl", 64)]
     }
     assert flops["vanilla", None] < flops["kl", 64] < flops["kl", None]
+    # The KL term costs on top of the CVAE's own training step.
+    assert flops["vanilla", None] < flops["cvae", None] < flops["kl", None]
     # The CVAE's training and the KL term scale with the CVAE's rows: a quarter of the batch,
     # about a quarter of their FLOPs.
     share = (flops["kl", 64] - flops["vanilla", None]) / (

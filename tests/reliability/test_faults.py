@@ -110,7 +110,11 @@ def test_a_kill_at_a_random_moment_resumes_to_the_uninterrupted_run(
     rng = np.random.default_rng(int(signal_number))
     process = _start(config)
     _wait_for_epochs(config, process, 1)
-    time.sleep(rng.uniform(0.0, 1.2))  # somewhere in the epochs that follow (~0.3 s each)
+    start = time.monotonic()
+    _wait_for_epochs(config, process, 2)
+    # Somewhere inside the next epoch, in units of one measured epoch: a fixed sleep outlasted
+    # every epoch left on an idle machine with the compilation cache warm (the run ended first).
+    time.sleep(rng.uniform(0.0, 1.0) * (time.monotonic() - start))
     process.send_signal(signal_number)
     process.wait(timeout=60)
     assert process.returncode in (130, -signal.SIGKILL), "the run ended before the kill"

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Issue "cross-task transfer": the target task learnt (a) from scratch, (b) from the source's
-# best policy, (c) guided by the source's CVAE (KL + Q-filter, learning on), (d) both; 3 seeds,
-# interleaved seed by seed (the study's grid order). One source run (vanilla HER with a passive
-# CVAE) serves every seed, as in the earlier carried-CVAE studies; it is trained first.
+# best policy, (c) guided by the source's CVAE (KL, its std floored at 0.2, learning on),
+# (d) both; 3 seeds, interleaved seed by seed (the study's grid order). One source run (vanilla
+# HER with a passive CVAE) serves every seed, as in the earlier carried-CVAE studies; it is
+# trained first.
 #   SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=5 SOURCE_EPOCHS=8 \
 #     THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
 #   SOURCE=fetch_push TARGET=fetch_pick_and_place EPOCHS=12 SOURCE_EPOCHS=12 \

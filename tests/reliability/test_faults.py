@@ -106,18 +106,22 @@ def _resume_and_compare(config: TrainConfig, uninterrupted: list[dict]) -> None:
 def test_a_kill_at_a_random_moment_resumes_to_the_uninterrupted_run(
     tmp_path, uninterrupted, signal_number
 ):
-    config = _config(tmp_path)
     rng = np.random.default_rng(int(signal_number))
-    process = _start(config)
-    _wait_for_epochs(config, process, 1)
-    start = time.monotonic()
-    _wait_for_epochs(config, process, 2)
-    # Somewhere inside the next epoch, in units of one measured epoch: a fixed sleep outlasted
-    # every epoch left on an idle machine with the compilation cache warm (the run ended first).
-    time.sleep(rng.uniform(0.0, 1.0) * (time.monotonic() - start))
-    process.send_signal(signal_number)
-    process.wait(timeout=60)
-    assert process.returncode in (130, -signal.SIGKILL), "the run ended before the kill"
+    # Somewhere inside the epoch after the second, in units of one measured epoch. Epochs of the
+    # tiny run vary a lot in length beside the suite's other worker, so a kill can still land
+    # after the run's end: then a fresh run is killed sooner, three tries at most.
+    for attempt in range(3):
+        config = _config(tmp_path / f"try_{attempt}")
+        process = _start(config)
+        _wait_for_epochs(config, process, 1)
+        start = time.monotonic()
+        _wait_for_epochs(config, process, 2)
+        time.sleep(rng.uniform(0.0, 1.0) * (time.monotonic() - start) / 4**attempt)
+        process.send_signal(signal_number)
+        process.wait(timeout=60)
+        if process.returncode != 0:
+            break
+    assert process.returncode in (130, -signal.SIGKILL), "the run ended before the kill, 3 times"
     if signal_number == signal.SIGINT:
         stderr = process.stderr.read()
         assert "Traceback" not in stderr and "--resume" in stderr, stderr

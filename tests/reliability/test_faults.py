@@ -66,6 +66,8 @@ def _start(config: TrainConfig, **environment) -> subprocess.Popen:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
+        # An xdist worker ignores SIGINT and a child inherits that: give it Python's default back.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
 

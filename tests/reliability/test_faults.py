@@ -66,7 +66,8 @@ def _start(config: TrainConfig, **environment) -> subprocess.Popen:
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,
-        # An xdist worker ignores SIGINT and a child inherits that: give it Python's default back.
+        # A suite started in the background (`make test &` from a script) ignores SIGINT, and the
+        # child would inherit that: give it the default handler, as a terminal's Ctrl-C finds.
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
 
@@ -108,22 +109,17 @@ def _resume_and_compare(config: TrainConfig, uninterrupted: list[dict]) -> None:
 def test_a_kill_at_a_random_moment_resumes_to_the_uninterrupted_run(
     tmp_path, uninterrupted, signal_number
 ):
+    config = _config(tmp_path)
     rng = np.random.default_rng(int(signal_number))
-    # Somewhere inside the epoch after the second, in units of one measured epoch. Epochs of the
-    # tiny run vary a lot in length beside the suite's other worker, so a kill can still land
-    # after the run's end: then a fresh run is killed sooner, three tries at most.
-    for attempt in range(3):
-        config = _config(tmp_path / f"try_{attempt}")
-        process = _start(config)
-        _wait_for_epochs(config, process, 1)
-        start = time.monotonic()
-        _wait_for_epochs(config, process, 2)
-        time.sleep(rng.uniform(0.0, 1.0) * (time.monotonic() - start) / 4**attempt)
-        process.send_signal(signal_number)
-        process.wait(timeout=60)
-        if process.returncode != 0:
-            break
-    assert process.returncode in (130, -signal.SIGKILL), "the run ended before the kill, 3 times"
+    process = _start(config)
+    _wait_for_epochs(config, process, 1)
+    start = time.monotonic()
+    _wait_for_epochs(config, process, 2)
+    # Somewhere inside the epoch after the second, in units of one measured epoch.
+    time.sleep(rng.uniform(0.0, 1.0) * (time.monotonic() - start))
+    process.send_signal(signal_number)
+    process.wait(timeout=60)
+    assert process.returncode in (130, -signal.SIGKILL), "the run ended before the kill"
     if signal_number == signal.SIGINT:
         stderr = process.stderr.read()
         assert "Traceback" not in stderr and "--resume" in stderr, stderr

@@ -4,18 +4,20 @@
 # (d) both; 3 seeds, interleaved seed by seed (the study's grid order). One source run (vanilla
 # HER with a passive CVAE) serves every seed, as in the earlier carried-CVAE studies; it is
 # trained first.
-#   SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=5 SOURCE_EPOCHS=8 \
-#     THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
+#   PRESET=fast_hand SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=8 \
+#     SOURCE_EPOCHS=13 THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
 #   SOURCE=fetch_push TARGET=fetch_pick_and_place EPOCHS=12 SOURCE_EPOCHS=12 \
 #     bash experiments/scripts/task_transfer_study.sh
 # Fused against single-source on a held-out task (after the cube -> egg study above, whose
 # source run and (a), (c) it sets beside its own; FUSION=ensemble or distilled):
-#   SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate TARGET=hand_egg_rotate CONDITIONS=cvae \
-#     EPOCHS=5 SOURCE_EPOCHS=8 THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
+#   PRESET=fast_hand SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate \
+#     TARGET=hand_egg_rotate CONDITIONS=cvae EPOCHS=8 SOURCE_EPOCHS=13 THRESHOLDS="0.1 0.2" \
+#     bash experiments/scripts/task_transfer_study.sh
 # RAY=1 runs every seed's conditions as one grid on local Ray, two runs side by side.
 # Budgets: an epoch is 50 cycles x 38 episodes (95k steps on Fetch, 190k on the hand, about
-# 1 and 5 minutes here). Resumable: rerun the same command. Kept results go to
-# experiments/results/.
+# 1 and 3 minutes here for one run alone). The hand's source at 13 epochs (2.47M steps) is
+# where `fast_hand` reached 0.5 on hand_block_rotate_z (docs/recipe.md, "The hand").
+# Resumable: rerun the same command. Kept results go to experiments/results/.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 PY=${PY:-.venv/bin/python}

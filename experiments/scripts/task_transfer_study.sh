@@ -16,7 +16,8 @@
 # RAY=1 runs every seed's conditions as one grid on local Ray, two runs side by side.
 # Budgets: an epoch is 50 cycles x 38 episodes (95k steps on Fetch, 190k on the hand, about
 # 1 and 3 minutes here for one run alone; the hand's source, with its CVAE learning beside it,
-# about 4). The hand's source at 13 epochs (2.47M steps) is
+# 3-4, and 3.5-4.3 for each of two hand runs side by side). The hand's source at 13 epochs
+# (2.47M steps) is
 # where `fast_hand` reached 0.5 on hand_block_rotate_z (docs/recipe.md, "The hand").
 # Resumable: rerun the same command. Kept results go to experiments/results/.
 set -euo pipefail

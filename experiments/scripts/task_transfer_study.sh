@@ -4,16 +4,21 @@
 # (d) both; 3 seeds, interleaved seed by seed (the study's grid order). One source run (vanilla
 # HER with a passive CVAE) serves every seed, as in the earlier carried-CVAE studies; it is
 # trained first.
-#   PRESET=fast_hand SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=8 \
+#   SOURCE_PER_SEED=1 PRESET=fast_hand SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=8 \
 #     SOURCE_EPOCHS=13 THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
 #   SOURCE=fetch_push TARGET=fetch_pick_and_place EPOCHS=12 SOURCE_EPOCHS=12 \
 #     bash experiments/scripts/task_transfer_study.sh
 # Fused against single-source on a held-out task (after the cube -> egg study above, whose
 # source run and (a), (c) it sets beside its own; FUSION=ensemble or distilled):
-#   PRESET=fast_hand SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate \
+#   SOURCE_PER_SEED=1 PRESET=fast_hand SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate \
 #     TARGET=hand_egg_rotate CONDITIONS=cvae EPOCHS=8 SOURCE_EPOCHS=13 THRESHOLDS="0.1 0.2" \
 #     bash experiments/scripts/task_transfer_study.sh
 # RAY=1 runs every seed's conditions as one grid on local Ray, two runs side by side.
+# SOURCE_PER_SEED=1 gives each seed its own source run (seed n's (b)-(d) carry from the
+# source's seed n) instead of seed 0's for all: a seed's source and conditions then fit one
+# sitting. That matters where runs/ does not outlive a sitting: a source trained again need
+# not match the kept one (the hand's cube source of 2026-12-20 differed from its first epoch),
+# so seeds that carry from one source run must run in its sitting. Cube -> egg runs this way.
 # Budgets: an epoch is 50 cycles x 38 episodes (95k steps on Fetch, 190k on the hand, about
 # 1 and 3 minutes here for one run alone; the hand's source, with its CVAE learning beside it,
 # 3-4, and 3.5-4.3 for each of two hand runs side by side). The hand's source at 13 epochs
@@ -29,17 +34,26 @@ TARGET=${TARGET:-fetch_pick_and_place}
 PRESET=${PRESET:-published}
 ALSO_FROM=${ALSO_FROM:-}
 FUSION=${FUSION:-ensemble}
-source_run=runs/$SOURCE/task_transfer_source/seed_0
-fused=() further=() given=() study=from_$SOURCE
+fused=() further=() given=() study=from_$SOURCE source_seeds=0 sources=()
+if [ -n "${SOURCE_PER_SEED:-}" ]; then
+  source_seeds=${SEEDS:-0 1 2}
+else
+  sources=(--source-run "runs/$SOURCE/task_transfer_source/seed_0")
+fi
 if [ -n "$ALSO_FROM" ]; then
   fused=(--also-from $ALSO_FROM --fusion "$FUSION")
-  for task in $ALSO_FROM; do further+=("runs/$task/task_transfer_source/seed_0"); done
-  given=(--also-from-runs "${further[@]}")
+  if [ -z "${SOURCE_PER_SEED:-}" ]; then
+    for task in $ALSO_FROM; do further+=("runs/$task/task_transfer_source/seed_0"); done
+    given=(--also-from-runs "${further[@]}")
+  fi
   study=from_${SOURCE}+${ALSO_FROM// /+}_$FUSION
 fi
+# The source runs first (on Ray with RAY=1, so that several sources train side by side).
+# shellcheck disable=SC2086
 $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
-  "${fused[@]}" --seeds 0 --source-only --source-epochs "${SOURCE_EPOCHS:-12}"
-for run in "$source_run" "${further[@]}"; do $PY -m experiments.keep "$run"; done
+  "${fused[@]}" --seeds $source_seeds --source-only --source-epochs "${SOURCE_EPOCHS:-12}" \
+  ${RAY:+--ray}
+for task in $SOURCE $ALSO_FROM; do $PY -m experiments.keep "runs/$task/task_transfer_source"; done
 conditions=(--conditions ${CONDITIONS:-scratch policy cvae both})
 if [ -n "${RAY:-}" ]; then
   # Every seed's conditions as one grid on a local Ray instance (two runs at a time here, one
@@ -49,7 +63,7 @@ if [ -n "${RAY:-}" ]; then
   # shellcheck disable=SC2086
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
     "${fused[@]}" "${given[@]}" "${conditions[@]}" --seeds ${SEEDS:-0 1 2} --ray \
-    --source-run "$source_run" --epochs "${EPOCHS:-12}" --thresholds ${THRESHOLDS:-0.5 0.9} \
+    "${sources[@]}" --epochs "${EPOCHS:-12}" --thresholds ${THRESHOLDS:-0.5 0.9} \
     --no-video
   $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
 else
@@ -57,7 +71,7 @@ for seed in ${SEEDS:-0 1 2}; do
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
     "${fused[@]}" "${given[@]}" \
     "${conditions[@]}" \
-    --seeds "$seed" --source-run "$source_run" --epochs "${EPOCHS:-12}" \
+    --seeds "$seed" "${sources[@]}" --epochs "${EPOCHS:-12}" \
     --thresholds ${THRESHOLDS:-0.5 0.9} --no-video
   $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
 done

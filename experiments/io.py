@@ -109,6 +109,77 @@ def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:
     return path
 
 
+HOST = "host.json"
+# The packages whose versions decide a run's floating-point results.
+HOST_PACKAGES = ("jax", "jaxlib", "mujoco", "numpy", "dm-haiku", "optax", "distrax")
+
+
+def host() -> dict:
+    """The machine and software a run trains on: training is deterministic for a config and
+    seed on one host, and a retrained run may differ on another CPU or package version."""
+    import importlib.metadata
+    import platform
+
+    cpu, ids, simd = platform.processor() or platform.machine(), {}, []
+    try:
+        with open("/proc/cpuinfo") as file:
+            fields = dict(
+                (k.strip(), v.strip())
+                for k, v in (line.split(":", 1) for line in file if ":" in line)
+            )
+        cpu = fields.get("model name", cpu)
+        ids = {k: fields[k] for k in ("cpu family", "model", "stepping") if k in fields}
+        simd = sorted(f for f in fields.get("flags", "").split() if f.startswith(("avx", "fma")))
+    except OSError:  # not Linux
+        pass
+    versions = {}
+    for name in HOST_PACKAGES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return {
+        "cpu": cpu,
+        **{k.replace(" ", "_"): v for k, v in ids.items()},
+        "simd": simd,
+        "cpus": os.cpu_count(),
+        "python": platform.python_version(),
+        "packages": versions,
+    }
+
+
+def record_host(run_dir: pathlib.Path, epoch: int) -> list[dict]:
+    """Adds this host to `run_dir/host.json` (a list: the host of each stretch of the run, from
+    the epoch it started at) when it differs from the last one listed; returns the list."""
+    path = pathlib.Path(run_dir) / HOST
+    try:
+        hosts = json.loads(path.read_text())
+        if not isinstance(hosts, list):
+            raise ValueError
+    except (FileNotFoundError, ValueError):  # none yet, or damaged: this host starts it
+        hosts = []
+    if epoch == 0:
+        hosts = []
+    here = host()
+    if not hosts or {k: v for k, v in hosts[-1].items() if k != "from_epoch"} != here:
+        hosts.append({"from_epoch": epoch, **here})
+        write_text_atomic(path, json.dumps(hosts, indent=2))
+    return hosts
+
+
+def hosts_differ(a: list[dict], b: list[dict]) -> str | None:
+    """How the hosts of two host.json lists differ ("cpu X kept, Y now"), None when alike."""
+
+    def strip(hosts):
+        return [{k: v for k, v in h.items() if k != "from_epoch"} for h in hosts]
+
+    for x, y in zip(strip(a), strip(b), strict=False):
+        if x != y:
+            key = next(k for k in sorted(x.keys() | y.keys()) if x.get(k) != y.get(k))
+            return f"{key} {x.get(key)} kept, {y.get(key)} now"
+    return None
+
+
 def to_numpy(tree):
     """Device arrays to NumPy; plain values (strings, numbers) stay as they are."""
     return jax.tree.map(lambda x: np.asarray(x) if isinstance(x, jax.Array) else x, tree)

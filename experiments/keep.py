@@ -4,7 +4,8 @@ figure: `python -m experiments.keep runs/fetch_reach/goal_transfer`.
 For every run directory below the given paths (a folder holding `metrics.jsonl`), its
 `metrics.jsonl`, `config.json` and evaluation JSONs are copied to the same path below
 `--results` (default `experiments/results/`), relative to `--run-root` (default `runs/`).
-Checkpoints and videos stay behind. A run that has not finished (its metrics stop before its
+Checkpoints and videos stay behind; `host.json` (the CPU and package versions the run trained
+on) is kept too. A run that has not finished (its metrics stop before its
 configured last epoch and no budget or success stop was reached, `io.run_finished`) is a run
 still training or one that was killed: it is skipped and named, so the kept results never hold a
 curve cut short as if it were whole; `--partial` keeps it all the same.
@@ -26,7 +27,7 @@ import tyro
 
 from experiments import cli, io
 
-KEPT = ("metrics.jsonl", "config.json", "standard_eval.json", "cvae_policy_eval.json")
+KEPT = ("metrics.jsonl", "config.json", io.HOST, "standard_eval.json", "cvae_policy_eval.json")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -89,8 +90,23 @@ def _same_as_kept(run: pathlib.Path, target: pathlib.Path) -> bool:
     if why is None:
         print(f"unchanged {target}: the same curve as kept (timings aside)")
         return True
-    print(f"replaced {target}: its curve differs from the kept one ({why})")
+    hosts = _hosts(target), _hosts(run)
+    if None in hosts:
+        which = "the kept copy" if hosts[0] is None else "this run"
+        where = f"; {which} does not say which host it trained on"
+    else:
+        other = io.hosts_differ(*hosts)
+        where = f"; another host: {other}" if other else "; on a host described the same"
+    print(f"replaced {target}: its curve differs from the kept one ({why}{where})")
     return False
+
+
+def _hosts(run: pathlib.Path) -> list[dict] | None:
+    try:
+        hosts = json.loads((run / io.HOST).read_text())
+    except (FileNotFoundError, ValueError):
+        return None
+    return hosts if isinstance(hosts, list) else None
 
 
 def main(config: KeepConfig) -> list[pathlib.Path]:
@@ -115,9 +131,15 @@ def main(config: KeepConfig) -> list[pathlib.Path]:
             target.mkdir(parents=True, exist_ok=True)
             same = _same_as_kept(run, target)
             for name in KEPT:
-                if (run / name).exists() and not (same and (target / name).exists()):
+                # An unchanged curve keeps its first copy's files; its host.json (which goes
+                # with that copy's timings) is not replaced, nor added where there was none.
+                if same and ((target / name).exists() or name == io.HOST):
+                    continue
+                if (run / name).exists():
                     shutil.copy2(run / name, target / name)
                     copied.append(target / name)
+                elif name == io.HOST and (target / name).exists():
+                    (target / name).unlink()  # the replaced copy's host, not this run's
     print(f"kept {len(copied)} files under {config.results}")
     return copied
 

@@ -321,6 +321,7 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     io.open_run_dir(run_dir, start)
     # The settings the run goes on with; a resumed one may carry a longer budget or another target.
     io.write_text_atomic(run_dir / "config.json", json.dumps(config_dict, indent=2))
+    io.record_host(run_dir, start_epoch)  # the CPU and package versions it trains on
     log = io.MetricsLog(run_dir / "metrics.jsonl")
     log.truncate(kept_records)
 

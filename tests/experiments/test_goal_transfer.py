@@ -190,21 +190,37 @@ def test_keep_leaves_a_kept_run_trained_again_alone_unless_its_curve_differs(tmp
 
     options = dict(paths=(run,), run_root=tmp_path / "runs", results=tmp_path / "results")
     kept = tmp_path / "results" / "study" / "scratch" / "seed_0"
+
+    def host(cpu):
+        (run / "host.json").write_text(json.dumps([{"from_epoch": 0, "cpu": cpu, "cpus": 2}]))
+
     write([0.1, 0.3], seconds=60.0)
+    host("cpu A")
     keep.main(keep.KeepConfig(**options))
     first = (kept / "metrics.jsonl").read_text()
-    # Trained again after its run directory was lost: the same curve, other minutes.
+    # Trained again after its run directory was lost: the same curve, other minutes, another
+    # host; the kept copy and the host that goes with its minutes stay.
     write([0.1, 0.3], seconds=75.0)
+    host("cpu B")
     (run / "config.json").write_text(json.dumps({"epochs": 2, "resume": True}))
     assert keep.main(keep.KeepConfig(**options)) == []
     assert (kept / "metrics.jsonl").read_text() == first
     assert json.loads((kept / "config.json").read_text())["resume"] is False
+    assert json.loads((kept / "host.json").read_text())[0]["cpu"] == "cpu A"
     assert "unchanged" in capsys.readouterr().out
-    # A curve that differs replaces the kept one and says where.
+    # A curve that differs replaces the kept one and says where, and on which hosts.
     write([0.1, 0.25], seconds=75.0)
-    assert len(keep.main(keep.KeepConfig(**options))) == 2
-    assert "epoch 1: eval/x 0.3 kept, 0.25 now" in capsys.readouterr().out
+    assert len(keep.main(keep.KeepConfig(**options))) == 3
+    printed = capsys.readouterr().out
+    assert "epoch 1: eval/x 0.3 kept, 0.25 now; another host: cpu cpu A kept, cpu B now" in printed
     assert json.loads((kept / "metrics.jsonl").read_text().splitlines()[1])["eval/x"] == 0.25
+    assert json.loads((kept / "host.json").read_text())[0]["cpu"] == "cpu B"
+    # A run that does not say where it trained leaves no host of another run beside its curve.
+    (run / "host.json").unlink()
+    write([0.2, 0.25], seconds=75.0)
+    keep.main(keep.KeepConfig(**options))
+    assert "this run does not say which host it trained on" in capsys.readouterr().out
+    assert not (kept / "host.json").exists()
 
 
 def test_restore_kept_puts_back_only_runs_whose_checkpoints_nothing_left_needs(tmp_path):

@@ -3,6 +3,7 @@
 import dataclasses
 import json
 
+import jax
 import numpy as np
 import pytest
 
@@ -117,6 +118,10 @@ def test_resume_reproduces_the_uninterrupted_run(tmp_path, learner):
     assert json.loads((part.run_dir / "config.json").read_text())["epochs"] == 3
     a, b = io.read_metrics(full.run_dir), io.read_metrics(part.run_dir)
     assert len(a) == len(b) == 3
+    # host.json: where the run trained; resumed on the same host, one entry from epoch 0.
+    hosts = json.loads((part.run_dir / io.HOST).read_text())
+    assert [h["from_epoch"] for h in hosts] == [0]
+    assert hosts[0]["cpus"] >= 1 and hosts[0]["packages"]["jax"] == jax.__version__
     for x, y in zip(a, b):
         for key in (
             "eval/success_rate",
@@ -399,3 +404,16 @@ def test_mean_curve_holds_a_seed_that_stopped_at_its_target(tmp_path):
     np.testing.assert_array_equal(saturation[2], [0.25])
     with pytest.raises(ValueError, match="logs 'loss/actor'"):
         plot.curves(tmp_path / "arm", "loss/actor")
+
+
+def test_host_json_lists_each_host_a_run_trained_on(tmp_path, monkeypatch):
+    here = io.host()
+    assert io.record_host(tmp_path, 0) == [{"from_epoch": 0, **here}]
+    assert len(io.record_host(tmp_path, 3)) == 1  # resumed on the same host
+    monkeypatch.setattr(io, "host", lambda: {**here, "cpu": "another"})
+    hosts = io.record_host(tmp_path, 5)
+    assert [(h["from_epoch"], h["cpu"]) for h in hosts] == [(0, here["cpu"]), (5, "another")]
+    assert io.hosts_differ(hosts[:1], hosts[1:]) == f"cpu {here['cpu']} kept, another now"
+    (tmp_path / io.HOST).write_text("[{torn")
+    assert [h["from_epoch"] for h in io.record_host(tmp_path, 7)] == [7]
+    assert [h["from_epoch"] for h in io.record_host(tmp_path, 0)] == [0]  # a new run

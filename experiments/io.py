@@ -177,6 +177,8 @@ def hosts_differ(a: list[dict], b: list[dict]) -> str | None:
         if x != y:
             key = next(k for k in sorted(x.keys() | y.keys()) if x.get(k) != y.get(k))
             return f"{key} {x.get(key)} kept, {y.get(key)} now"
+    if len(a) != len(b):
+        return f"{len(a)} hosts kept, {len(b)} now"
     return None
 
 

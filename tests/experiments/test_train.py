@@ -414,6 +414,8 @@ def test_host_json_lists_each_host_a_run_trained_on(tmp_path, monkeypatch):
     hosts = io.record_host(tmp_path, 5)
     assert [(h["from_epoch"], h["cpu"]) for h in hosts] == [(0, here["cpu"]), (5, "another")]
     assert io.hosts_differ(hosts[:1], hosts[1:]) == f"cpu {here['cpu']} kept, another now"
+    assert io.hosts_differ(hosts[:1], hosts) == "1 hosts kept, 2 now"
+    assert io.hosts_differ(hosts, hosts) is None
     (tmp_path / io.HOST).write_text("[{torn")
     assert [h["from_epoch"] for h in io.record_host(tmp_path, 7)] == [7]
     assert [h["from_epoch"] for h in io.record_host(tmp_path, 0)] == [0]  # a new run

@@ -152,19 +152,22 @@ def record_host(run_dir: pathlib.Path, epoch: int) -> list[dict]:
     """Adds this host to `run_dir/host.json` (a list: the host of each stretch of the run, from
     the epoch it started at) when it differs from the last one listed; returns the list."""
     path = pathlib.Path(run_dir) / HOST
-    try:
-        hosts = json.loads(path.read_text())
-        if not isinstance(hosts, list):
-            raise ValueError
-    except (FileNotFoundError, ValueError):  # none yet, or damaged: this host starts it
-        hosts = []
-    if epoch == 0:
-        hosts = []
+    # A new run, or one with no (or a damaged) host.json: this host starts the list.
+    hosts = (read_hosts(run_dir) or []) if epoch else []
     here = host()
     if not hosts or {k: v for k, v in hosts[-1].items() if k != "from_epoch"} != here:
         hosts.append({"from_epoch": epoch, **here})
         write_text_atomic(path, json.dumps(hosts, indent=2))
     return hosts
+
+
+def read_hosts(run_dir: pathlib.Path) -> list[dict] | None:
+    """The hosts listed in `run_dir/host.json`; None when it is missing or damaged."""
+    try:
+        hosts = json.loads((pathlib.Path(run_dir) / HOST).read_text())
+    except (FileNotFoundError, ValueError):
+        return None
+    return hosts if isinstance(hosts, list) else None
 
 
 def hosts_differ(a: list[dict], b: list[dict]) -> str | None:

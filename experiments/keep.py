@@ -90,7 +90,7 @@ def _same_as_kept(run: pathlib.Path, target: pathlib.Path) -> bool:
     if why is None:
         print(f"unchanged {target}: the same curve as kept (timings aside)")
         return True
-    hosts = _hosts(target), _hosts(run)
+    hosts = io.read_hosts(target), io.read_hosts(run)
     if None in hosts:
         which = "the kept copy" if hosts[0] is None else "this run"
         where = f"; {which} does not say which host it trained on"
@@ -99,14 +99,6 @@ def _same_as_kept(run: pathlib.Path, target: pathlib.Path) -> bool:
         where = f"; another host: {other}" if other else "; on a host described the same"
     print(f"replaced {target}: its curve differs from the kept one ({why}{where})")
     return False
-
-
-def _hosts(run: pathlib.Path) -> list[dict] | None:
-    try:
-        hosts = json.loads((run / io.HOST).read_text())
-    except (FileNotFoundError, ValueError):
-        return None
-    return hosts if isinstance(hosts, list) else None
 
 
 def main(config: KeepConfig) -> list[pathlib.Path]:

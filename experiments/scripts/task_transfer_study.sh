@@ -34,7 +34,7 @@ TARGET=${TARGET:-fetch_pick_and_place}
 PRESET=${PRESET:-published}
 ALSO_FROM=${ALSO_FROM:-}
 FUSION=${FUSION:-ensemble}
-fused=() further=() given=() study=from_$SOURCE source_seeds=0 sources=()
+fused=() given=() study=from_$SOURCE source_seeds=0 sources=()
 if [ -n "${SOURCE_PER_SEED:-}" ]; then
   source_seeds=${SEEDS:-0 1 2}
 else
@@ -43,8 +43,8 @@ fi
 if [ -n "$ALSO_FROM" ]; then
   fused=(--also-from $ALSO_FROM --fusion "$FUSION")
   if [ -z "${SOURCE_PER_SEED:-}" ]; then
-    for task in $ALSO_FROM; do further+=("runs/$task/task_transfer_source/seed_0"); done
-    given=(--also-from-runs "${further[@]}")
+    given=(--also-from-runs)
+    for task in $ALSO_FROM; do given+=("runs/$task/task_transfer_source/seed_0"); done
   fi
   study=from_${SOURCE}+${ALSO_FROM// /+}_$FUSION
 fi

@@ -28,7 +28,10 @@ its own source runs (or one given run each, `--also-from-runs`), and the study l
 same pair beside its own where they exist (the held-out-task comparison):
 
     python -m experiments.task_transfer --source hand_block_rotate_z --also-from hand_pen_rotate \
-        --target hand_egg_rotate --conditions cvae
+        --target hand_egg_rotate --conditions cvae --single-conditions scratch policy cvae both
+
+`--single-conditions` puts that single-source study's conditions in the same grid (the source
+run both carry from is one job), so one command trains both sides of the comparison.
 """
 
 import csv
@@ -75,6 +78,10 @@ class TaskTransferConfig(grid.RayOptions, guidance.GuidanceOptions):
     runs per seed, trained by the study."""
     fusion: Literal["ensemble", "distilled"] = "ensemble"
     """How several source CVAEs become one prior (with `also_from`)."""
+    single_conditions: tuple[Condition, ...] = ()
+    """With `also_from`: these conditions of the single-source study (`from_<source>`) in the
+    same grid, sharing its source runs, so that one command trains both sides of the
+    comparison and keeps every core busy; both reports are written."""
     source_epochs: int = 12
     """Epochs of each source run the study trains."""
     epochs: int = 12
@@ -195,27 +202,49 @@ def _condition_run(study, condition: str, seed: int, train_fn, trained) -> str:
     return grid.train_run(config, train_fn)
 
 
+def single_study(study: TaskTransferConfig) -> TaskTransferConfig | None:
+    """The single-source study a fused one trains beside it (`single_conditions`), or None."""
+    if not study.single_conditions:
+        return None
+    return dataclasses.replace(
+        study,
+        also_from=(),
+        also_from_runs=(),
+        conditions=study.single_conditions,
+        single_conditions=(),
+    )
+
+
 def jobs(study: TaskTransferConfig, train_fn=None) -> list[grid.Job]:
     """The grid: each seed's source runs (of the tasks without a given run), then its
-    conditions."""
-    out = []
+    conditions; with `single_conditions`, the single-source study's runs of each seed first
+    (a source run both need is one job)."""
+    studies = [s for s in (single_study(study), study) if s is not None]
+    out, keys = [], set()
     for seed in study.seeds:
-        after = []
-        if any(c != "scratch" for c in study.conditions) or study.source_only:
-            for task, given in study.sources:
-                if given is not None:
-                    continue
-                key = str(source_config(study, seed, task).run_dir)
-                out.append(
-                    grid.Job(key, functools.partial(_source_run, study, seed, train_fn, task))
-                )
-                after.append(key)
-        if study.source_only:
-            continue
-        for condition in study.conditions:
-            key = str(study.study_dir / condition / f"seed_{seed}")
-            run = functools.partial(_condition_run, study, condition, seed, train_fn)
-            out.append(grid.Job(key, run, tuple(after) if condition != "scratch" else ()))
+        for one in studies:
+            for job in _seed_jobs(one, seed, train_fn):
+                if job.key not in keys:
+                    keys.add(job.key)
+                    out.append(job)
+    return out
+
+
+def _seed_jobs(study: TaskTransferConfig, seed: int, train_fn) -> list[grid.Job]:
+    out, after = [], []
+    if any(c != "scratch" for c in study.conditions) or study.source_only:
+        for task, given in study.sources:
+            if given is not None:
+                continue
+            key = str(source_config(study, seed, task).run_dir)
+            out.append(grid.Job(key, functools.partial(_source_run, study, seed, train_fn, task)))
+            after.append(key)
+    if study.source_only:
+        return out
+    for condition in study.conditions:
+        key = str(study.study_dir / condition / f"seed_{seed}")
+        run = functools.partial(_condition_run, study, condition, seed, train_fn)
+        out.append(grid.Job(key, run, tuple(after) if condition != "scratch" else ()))
     return out
 
 
@@ -235,6 +264,10 @@ def _check(study: TaskTransferConfig) -> None:
             f"--also-from-runs gives {len(study.also_from_runs)} runs for "
             f"{len(study.also_from)} --also-from tasks; give one per task, or none"
         )
+    if study.single_conditions and not study.also_from:
+        raise ValueError(
+            "--single-conditions adds a single-source study to a fused one; it needs --also-from"
+        )
     if study.source_only and study.source_run is not None:
         raise ValueError("--source-only trains the source runs; it excludes --source-run")
     for flag, run in (("--source-run", study.source_run),) + tuple(
@@ -250,7 +283,8 @@ def main(study: TaskTransferConfig, train_fn=None) -> str:
         grid.run_jobs(jobs(study, train_fn), study)
     if study.source_only:
         return "trained the source runs of seeds " + " ".join(map(str, study.seeds))
-    return report(study)
+    single = single_study(study)
+    return (report(single) + "\n\n" if single is not None else "") + report(study)
 
 
 def report(study: TaskTransferConfig) -> str:

@@ -2,8 +2,8 @@
 # Issue "cross-task transfer": the target task learnt (a) from scratch, (b) from the source's
 # best policy, (c) guided by the source's CVAE (KL, its std floored at 0.2, learning on),
 # (d) both; 3 seeds, interleaved seed by seed (the study's grid order). One source run (vanilla
-# HER with a passive CVAE) serves every seed, as in the earlier carried-CVAE studies; it is
-# trained first.
+# HER with a passive CVAE) serves every seed, as in the earlier carried-CVAE studies, or each
+# seed has its own (SOURCE_PER_SEED=1); sources are trained first.
 #   SOURCE_PER_SEED=1 PRESET=fast_hand SOURCE=hand_block_rotate_z TARGET=hand_egg_rotate EPOCHS=8 \
 #     SOURCE_EPOCHS=13 THRESHOLDS="0.1 0.2" bash experiments/scripts/task_transfer_study.sh
 #   SOURCE=fetch_push TARGET=fetch_pick_and_place EPOCHS=12 SOURCE_EPOCHS=12 \
@@ -13,6 +13,9 @@
 #   SOURCE_PER_SEED=1 PRESET=fast_hand SOURCE=hand_block_rotate_z ALSO_FROM=hand_pen_rotate \
 #     TARGET=hand_egg_rotate CONDITIONS=cvae EPOCHS=8 SOURCE_EPOCHS=13 THRESHOLDS="0.1 0.2" \
 #     bash experiments/scripts/task_transfer_study.sh
+# SINGLE="scratch policy cvae both" (with ALSO_FROM) trains those conditions of the
+# single-source study in the same grid (one job for the source run both carry from), so with
+# RAY=1 and SOURCE_PER_SEED=1 one command runs a seed's whole cube -> egg unit, two at a time.
 # RAY=1 runs every seed's conditions as one grid on local Ray, two runs side by side.
 # SOURCE_PER_SEED=1 gives each seed its own source run (seed n's (b)-(d) carry from the
 # source's seed n) instead of seed 0's for all: a seed's source and conditions then fit one
@@ -34,7 +37,7 @@ TARGET=${TARGET:-fetch_pick_and_place}
 PRESET=${PRESET:-published}
 ALSO_FROM=${ALSO_FROM:-}
 FUSION=${FUSION:-ensemble}
-fused=() given=() study=from_$SOURCE source_seeds=0 sources=()
+fused=() given=() study=from_$SOURCE source_seeds=0 sources=() single=() studies=()
 if [ -n "${SOURCE_PER_SEED:-}" ]; then
   source_seeds=${SEEDS:-0 1 2}
 else
@@ -47,7 +50,13 @@ if [ -n "$ALSO_FROM" ]; then
     for task in $ALSO_FROM; do given+=("runs/$task/task_transfer_source/seed_0"); done
   fi
   study=from_${SOURCE}+${ALSO_FROM// /+}_$FUSION
+  if [ -n "${SINGLE:-}" ]; then
+    # shellcheck disable=SC2206
+    single=(--single-conditions $SINGLE)
+    studies=("runs/$TARGET/task_transfer/from_$SOURCE")
+  fi
 fi
+studies+=("runs/$TARGET/task_transfer/$study")
 # The source runs first (on Ray with RAY=1, so that several sources train side by side).
 # shellcheck disable=SC2086
 $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
@@ -59,22 +68,23 @@ if [ -n "${RAY:-}" ]; then
   # Every seed's conditions as one grid on a local Ray instance (two runs at a time here, one
   # thread each), finished runs kept every KEEP_EVERY minutes (default 30) while it runs.
   . experiments/scripts/keeper.sh
-  start_keeper "runs/$TARGET/task_transfer/$study"
+  start_keeper "${studies[@]}"
   # shellcheck disable=SC2086
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
-    "${fused[@]}" "${given[@]}" "${conditions[@]}" --seeds ${SEEDS:-0 1 2} --ray \
-    "${sources[@]}" --epochs "${EPOCHS:-12}" --thresholds ${THRESHOLDS:-0.5 0.9} \
+    "${fused[@]}" "${given[@]}" "${conditions[@]}" "${single[@]}" --seeds ${SEEDS:-0 1 2} \
+    --ray "${sources[@]}" --epochs "${EPOCHS:-12}" --thresholds ${THRESHOLDS:-0.5 0.9} \
     --no-video
-  $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
+  $PY -m experiments.keep "${studies[@]}"
 else
 for seed in ${SEEDS:-0 1 2}; do
   $PY -m experiments.task_transfer --preset "$PRESET" --source "$SOURCE" --target "$TARGET" \
     "${fused[@]}" "${given[@]}" \
-    "${conditions[@]}" \
+    "${conditions[@]}" "${single[@]}" \
     --seeds "$seed" "${sources[@]}" --epochs "${EPOCHS:-12}" \
     --thresholds ${THRESHOLDS:-0.5 0.9} --no-video
-  $PY -m experiments.keep "runs/$TARGET/task_transfer/$study"
+  $PY -m experiments.keep "${studies[@]}"
 done
 fi
-$PY -m experiments.report "experiments/results/$TARGET/task_transfer/$study" \
-  --thresholds ${THRESHOLDS:-0.5 0.9}
+for dir in "${studies[@]}"; do
+  $PY -m experiments.report "experiments/results/${dir#runs/}" --thresholds ${THRESHOLDS:-0.5 0.9}
+done

@@ -182,6 +182,36 @@ def test_a_fused_task_transfer_study_sets_the_single_source_runs_beside_its_own(
         task_transfer.main(dataclasses.replace(fused, also_from=("fetch_reach",)))
 
 
+def test_a_fused_study_trains_the_single_source_conditions_in_the_same_grid(tmp_path):
+    from experiments import task_transfer
+
+    order = []
+    fused = _tiny_study(
+        tmp_path,
+        target="fetch_pick_and_place",
+        also_from=("fetch_push",),
+        conditions=("cvae",),
+        single_conditions=("cvae",),
+    )
+    table = task_transfer.main(fused, train_fn=_recording_train(order))
+    # The reach source run both sides carry from trains once, the single-source run first.
+    name = "from_fetch_reach+fetch_push_ensemble"
+    assert order == [
+        ("fetch_reach", "task_transfer_source"),
+        ("fetch_pick_and_place", "task_transfer/from_fetch_reach/cvae"),
+        ("fetch_push", "task_transfer_source"),
+        ("fetch_pick_and_place", f"task_transfer/{name}/cvae"),
+    ]
+    study = tmp_path / "fetch_pick_and_place" / "task_transfer"
+    assert (study / "from_fetch_reach" / "task_transfer.md").exists()  # both reports
+    assert "cvae (fetch_push fused, ensemble)" in table and "cvae (from fetch_reach alone)" in table
+    order.clear()
+    task_transfer.main(fused, train_fn=_recording_train(order))
+    assert order == []  # finished runs are kept
+    with pytest.raises(ValueError, match="needs --also-from"):
+        task_transfer.main(dataclasses.replace(fused, also_from=()))
+
+
 @pytest.fixture(scope="module")
 def member_runs(tmp_path_factory):
     """Two tiny fetch_reach runs with a CVAE each (seeds 0 and 1)."""

@@ -202,15 +202,14 @@ def _condition_run(study, condition: str, seed: int, train_fn, trained) -> str:
     return grid.train_run(config, train_fn)
 
 
-def single_study(study: TaskTransferConfig) -> TaskTransferConfig | None:
-    """The single-source study a fused one trains beside it (`single_conditions`), or None."""
-    if not study.single_conditions:
-        return None
+def single_study(study: TaskTransferConfig, conditions=None) -> TaskTransferConfig:
+    """The single-source study of a fused one (the same pair, the source's CVAE alone), with
+    `conditions` (default: the fused study's `single_conditions`)."""
     return dataclasses.replace(
         study,
         also_from=(),
         also_from_runs=(),
-        conditions=study.single_conditions,
+        conditions=study.single_conditions if conditions is None else conditions,
         single_conditions=(),
     )
 
@@ -219,7 +218,7 @@ def jobs(study: TaskTransferConfig, train_fn=None) -> list[grid.Job]:
     """The grid: each seed's source runs (of the tasks without a given run), then its
     conditions; with `single_conditions`, the single-source study's runs of each seed first
     (a source run both need is one job)."""
-    studies = [s for s in (single_study(study), study) if s is not None]
+    studies = [single_study(study), study] if study.single_conditions else [study]
     out, keys = [], set()
     for seed in study.seeds:
         for one in studies:
@@ -283,8 +282,8 @@ def main(study: TaskTransferConfig, train_fn=None) -> str:
         grid.run_jobs(jobs(study, train_fn), study)
     if study.source_only:
         return "trained the source runs of seeds " + " ".join(map(str, study.seeds))
-    single = single_study(study)
-    return (report(single) + "\n\n" if single is not None else "") + report(study)
+    single = report(single_study(study)) + "\n\n" if study.single_conditions else ""
+    return single + report(study)
 
 
 def report(study: TaskTransferConfig) -> str:
@@ -301,7 +300,7 @@ def report(study: TaskTransferConfig) -> str:
                 pass
     beside = []  # the single-source study's runs beside a fused one's
     if study.also_from:
-        single = dataclasses.replace(study, also_from=(), also_from_runs=())
+        single = single_study(study, CONDITIONS)
         label = f"from {study.source} alone"
         beside = [(f"{c} ({label})", single.study_dir / c) for c in CONDITIONS]
     label = f" ({'+'.join(study.also_from)} fused, {study.fusion})" if study.also_from else ""

@@ -17,8 +17,10 @@ Every run is one `experiments.loop.train` call in `<run-root>/<target>/task_tran
 from_<source>/<condition>/seed_<n>/`, resumed or kept when it exists; the source runs and the
 conditions are a grid (`experiments.grid`: sequential, or on Ray with `--ray`), each condition
 after the source run it carries from. The report (`task_transfer.md` / `.csv`: steps and minutes
-to the thresholds per condition, median [min, max] over seeds; `task_transfer.png`: the curves;
-a video per condition of seed 0) is rebuilt from the runs' metrics alone (`--report-only`).
+to the thresholds per condition, median [min, max] over seeds; below it each condition against
+(a), (d) against (b) and a fused study's against the single-source (a) and same condition,
+paired by seed (`paired`); `task_transfer.png`: the curves; a video per condition of seed 0) is
+rebuilt from the runs' metrics alone (`--report-only`).
 
 Fused CVAEs: `--also-from hand_pen_rotate` fuses the CVAEs of further source tasks with the
 source's into the one prior of (c) and (d) (`--fusion ensemble` or `distilled`,
@@ -317,6 +319,9 @@ def report(study: TaskTransferConfig) -> str:
     if not folders:
         raise FileNotFoundError(f"no runs of this study under {out}")
     table = summarize.markdown(rows, study.thresholds)
+    pairs = paired(study)
+    if pairs:
+        table += "\n\n" + _paired_markdown(pairs, study.thresholds)
     io.write_text_atomic(out / "task_transfer.md", table + "\n")
     with open(out / "task_transfer.csv", "w", newline="") as file:
         writer = csv.writer(file)
@@ -351,6 +356,124 @@ def report(study: TaskTransferConfig) -> str:
                 )
     print(table)
     return table
+
+
+def _baselines(study: TaskTransferConfig) -> list[tuple[str, pathlib.Path, str, pathlib.Path]]:
+    """(name, folder, baseline's name, baseline's folder) of every comparison the study makes:
+    each condition against (a), and (d) against (b) (the guidance on top of the carried policy);
+    a fused study's conditions against the single-source study's (a) and its same condition."""
+    if study.also_from:
+        single = single_study(study, CONDITIONS).study_dir
+        name = f"fused {study.fusion}"
+        return [
+            (f"{c} ({name})", study.study_dir / c, f"{b} (single source)", single / b)
+            for c in study.conditions
+            for b in dict.fromkeys(("scratch", c))
+        ]
+    out, present = study.study_dir, set(study.conditions)
+    pairs = [(c, "scratch") for c in ("policy", "cvae", "both") if c in present]
+    pairs += [("both", "policy")] if {"both", "policy"} <= present else []
+    return [(c, out / c, b, out / b) for c, b in pairs]
+
+
+def _finished_seeds(folder: pathlib.Path) -> dict[str, list[dict]]:
+    """seed_<n> -> its evaluation records, for the seeds that finished (`keep.unfinished`)."""
+    from experiments import keep
+
+    seeds = {}
+    for run in sorted(folder.glob("seed_*")):
+        if not (run / "metrics.jsonl").exists() or keep.unfinished(run) is not None:
+            continue
+        records = [r for r in io.read_metrics(run) if "eval/success_rate" in r]
+        if records:
+            seeds[run.name] = records
+    return seeds
+
+
+def _deltas(pairs, pick) -> list[float]:
+    """pick(condition's successes) - pick(baseline's) per pair of evaluation records."""
+
+    def successes(records):
+        return [r["eval/success_rate"] for r in records]
+
+    return [pick(successes(a)) - pick(successes(b)) for a, b in pairs]
+
+
+def paired(study: TaskTransferConfig) -> list[dict]:
+    """Every comparison of `_baselines`, seed by seed over the seeds both runs finished: the
+    differences (condition minus baseline) of the first evaluation, the best and the last; how
+    many seeds end above, level with and below the baseline; and per threshold the ratios of
+    steps to it (condition / baseline) where both reached it, with the counts of seeds where
+    only one of the two or neither did."""
+    rows = []
+    for name, folder, base_name, base_folder in _baselines(study):
+        mine, base = _finished_seeds(folder), _finished_seeds(base_folder)
+        seeds = [seed for seed in mine if seed in base]
+        if not seeds:
+            continue
+        pairs = [(mine[seed], base[seed]) for seed in seeds]
+        last = _deltas(pairs, lambda values: values[-1])
+        row = {
+            "condition": name,
+            "baseline": base_name,
+            "seeds": [int(seed.removeprefix("seed_")) for seed in seeds],
+            "first": _deltas(pairs, lambda values: values[0]),
+            "best": _deltas(pairs, max),
+            "last": last,
+            "last_above_level_below": tuple(
+                sum(test(d) for d in last)
+                for test in (lambda d: d > 1e-6, lambda d: abs(d) <= 1e-6, lambda d: d < -1e-6)
+            ),
+        }
+        for threshold in study.thresholds:
+            hits = [tuple(summarize.first_reach(r, threshold) for r in pair) for pair in pairs]
+            row[f"ratio_{threshold}"] = [a[0] / b[0] for a, b in hits if a and b]
+            row[f"only_this_{threshold}"] = sum(bool(a) and not b for a, b in hits)
+            row[f"only_base_{threshold}"] = sum(bool(b) and not a for a, b in hits)
+            row[f"neither_{threshold}"] = sum(not a and not b for a, b in hits)
+        rows.append(row)
+    return rows
+
+
+def _paired_markdown(rows: list[dict], thresholds) -> str:
+    def spread(values, fmt="+.2f"):
+        text = format(float(np.median(values)), fmt)
+        if len(values) > 1:
+            text += f" [{min(values):{fmt}}, {max(values):{fmt}}]"
+        return text
+
+    def steps(row, threshold):
+        ratios, parts = row[f"ratio_{threshold}"], []
+        if ratios:
+            parts.append(f"{spread(ratios, '.2f')} ({len(ratios)})")
+        for key, words in (
+            ("only_this", "reached only by the condition"),
+            ("only_base", "only by the baseline"),
+            ("neither", "by neither"),
+        ):
+            if row[f"{key}_{threshold}"]:
+                parts.append(f"{row[f'{key}_{threshold}']} {words}")
+        return "; ".join(parts)
+
+    header = " | ".join(f"steps to {t}" for t in thresholds)
+    lines = [
+        "Paired by seed over the seeds both runs finished (condition minus baseline, median "
+        "[min, max]; steps to a threshold as condition / baseline where both reached it, "
+        "below 1 is sooner):",
+        "",
+        f"| condition | baseline | seeds | after 1 epoch | best | last "
+        f"| last above / level / below | {header} |",
+        "|---|---|---|---|---|---|---|" + "---|" * len(thresholds),
+    ]
+    for row in rows:
+        above = " / ".join(map(str, row["last_above_level_below"]))
+        cells = " | ".join(steps(row, t) for t in thresholds)
+        lines.append(
+            f"| {row['condition']} | {row['baseline']} | {' '.join(map(str, row['seeds']))} "
+            f"| {spread(row['first'])} | {spread(row['best'])} | {spread(row['last'])} "
+            f"| {above} | {cells} |"
+        )
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

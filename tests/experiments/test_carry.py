@@ -240,3 +240,81 @@ def test_a_run_guided_by_several_fused_cvaes_trains(tmp_path, fusion, member_run
     assert summary["env_steps"] == 200
     records = io.read_metrics(run.run_dir)
     assert np.isfinite(records[-1]["loss/actor"]) and "cvae/loss" in records[-1]
+
+
+def _fake_run(folder, successes, epochs=None):
+    """A run directory holding one evaluation per epoch (95k env steps each) of `successes`."""
+    import json
+
+    folder.mkdir(parents=True)
+    epochs = len(successes) if epochs is None else epochs
+    (folder / "config.json").write_text(json.dumps({"epochs": epochs}))
+    lines = [
+        json.dumps(
+            {
+                "epoch": i,
+                "env_steps": 95_000 * (i + 1),
+                "wall_clock": 60.0 * (i + 1),
+                "eval/success_rate": s,
+            }
+        )
+        for i, s in enumerate(successes)
+    ]
+    (folder / "metrics.jsonl").write_text("\n".join(lines) + "\n")
+
+
+def test_the_report_pairs_each_condition_with_its_baseline_seed_by_seed(tmp_path):
+    from experiments import task_transfer
+
+    study = _tiny_study(
+        tmp_path,
+        target="fetch_push",
+        seeds=(0, 1),
+        thresholds=(0.1, 0.3),
+        conditions=("scratch", "policy", "cvae", "both"),
+    )
+    out = study.study_dir
+    curves = {
+        "scratch": {0: [0.0, 0.1, 0.2], 1: [0.0, 0.0, 0.1]},
+        "policy": {0: [0.2, 0.3, 0.4], 1: [0.1, 0.2, 0.1]},
+        "cvae": {0: [0.0, 0.0, 0.0], 1: [0.0, 0.0]},  # seed 1 still running: left out
+        "both": {0: [0.1, 0.1, 0.1]},
+    }
+    for condition, seeds in curves.items():
+        for seed, successes in seeds.items():
+            _fake_run(out / condition / f"seed_{seed}", successes, epochs=3)
+    rows = {(r["condition"], r["baseline"]): r for r in task_transfer.paired(study)}
+    assert set(rows) == {
+        ("policy", "scratch"),
+        ("cvae", "scratch"),
+        ("both", "scratch"),
+        ("both", "policy"),
+    }
+    policy = rows["policy", "scratch"]
+    assert policy["seeds"] == [0, 1]
+    np.testing.assert_allclose(policy["first"], [0.2, 0.1])
+    np.testing.assert_allclose(policy["best"], [0.2, 0.1])
+    np.testing.assert_allclose(policy["last"], [0.2, 0.0], atol=1e-9)
+    assert policy["last_above_level_below"] == (1, 1, 0)
+    # 0.1: policy at its first evaluation on both seeds, scratch at its second and third.
+    np.testing.assert_allclose(policy["ratio_0.1"], [1 / 2, 1 / 3])
+    # 0.3: policy's seed 0 only.
+    assert policy["ratio_0.3"] == [] and policy["only_this_0.3"] == 1
+    assert policy["neither_0.3"] == 1 and policy["only_base_0.3"] == 0
+    cvae = rows["cvae", "scratch"]
+    assert cvae["seeds"] == [0] and cvae["last_above_level_below"] == (0, 0, 1)
+    assert cvae["only_base_0.1"] == 1
+    assert rows["both", "policy"]["seeds"] == [0]
+    np.testing.assert_allclose(rows["both", "policy"]["last"], [-0.3])
+    table = task_transfer._paired_markdown(list(rows.values()), study.thresholds)
+    assert "| policy | scratch | 0 1 | +0.15 [+0.10, +0.20] |" in table
+    assert "1 reached only by the condition; 1 by neither" in table
+    # A fused study compares its conditions with the single-source study's (a) and the same one.
+    fused = dataclasses.replace(study, also_from=("fetch_pick_and_place",), conditions=("cvae",))
+    _fake_run(fused.study_dir / "cvae" / "seed_0", [0.0, 0.1, 0.3])
+    rows = task_transfer.paired(fused)
+    assert [(r["condition"], r["baseline"]) for r in rows] == [
+        ("cvae (fused ensemble)", "scratch (single source)"),
+        ("cvae (fused ensemble)", "cvae (single source)"),
+    ]
+    np.testing.assert_allclose(rows[1]["last"], [0.3])

@@ -513,30 +513,24 @@ def against_scratch(study: GoalTransferConfig) -> list[dict]:
                 )
             ]
             paired = paired or bool(done)
-            both = [(mine, base) for mine, base in done if mine and base]
-            row[f"steps_{threshold}"] = [mine[0] / base[0] for mine, base in both]
-            row[f"minutes_{threshold}"] = [mine[1] / base[1] for mine, base in both]
-            row[f"only_this_{threshold}"] = sum(bool(mine) and not base for mine, base in done)
-            row[f"only_scratch_{threshold}"] = sum(bool(base) and not mine for mine, base in done)
-            row[f"neither_{threshold}"] = sum(not mine and not base for mine, base in done)
+            reach = summarize.paired_reach(done)
+            row[f"steps_{threshold}"] = reach["steps"]
+            row[f"minutes_{threshold}"] = reach["minutes"]
+            row[f"only_this_{threshold}"] = reach["only_this"]
+            row[f"only_scratch_{threshold}"] = reach["only_base"]
+            row[f"neither_{threshold}"] = reach["neither"]
         if paired:
             rows.append(row)
     return rows
 
 
 def _ratio_cell(row: dict, key: str, threshold: float) -> str:
-    values = row[f"{key}_{threshold}"]
-    parts = []
-    if values:
-        median = float(np.median(values))
-        parts.append(f"{median:.2f} [{min(values):.2f}, {max(values):.2f}] ({len(values)})")
-    if row[f"only_this_{threshold}"]:
-        parts.append(f"{row[f'only_this_{threshold}']} reached only here")
-    if row[f"only_scratch_{threshold}"]:
-        parts.append(f"{row[f'only_scratch_{threshold}']} reached only by (a)")
-    if row[f"neither_{threshold}"]:
-        parts.append(f"{row[f'neither_{threshold}']} by neither")
-    return "; ".join(parts) or "no finished pair"
+    cell = summarize.paired_reach_cell(
+        row[f"{key}_{threshold}"],
+        *(row[f"{k}_{threshold}"] for k in ("only_this", "only_scratch", "neither")),
+        words=("reached only here", "reached only by (a)"),
+    )
+    return cell or "no finished pair"
 
 
 def _paired_markdown(rows: list[dict], thresholds) -> str:

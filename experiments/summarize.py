@@ -25,6 +25,33 @@ def first_reach(records, threshold: float, key: str = "eval/success_rate"):
     return None
 
 
+def paired_reach(hits) -> dict:
+    """Per seed (condition's `first_reach`, baseline's `first_reach`): the ratios condition /
+    baseline of steps and of minutes where both reached the threshold, and how many seeds only
+    the condition, only the baseline or neither reached it."""
+    both = [(mine, base) for mine, base in hits if mine and base]
+    return {
+        "steps": [mine[0] / base[0] for mine, base in both],
+        "minutes": [mine[1] / base[1] for mine, base in both],
+        "only_this": sum(bool(mine) and not base for mine, base in hits),
+        "only_base": sum(bool(base) and not mine for mine, base in hits),
+        "neither": sum(not mine and not base for mine, base in hits),
+    }
+
+
+def paired_reach_cell(ratios, only_this, only_base, neither, words) -> str:
+    """One table cell of `paired_reach`: the ratios' median [min, max] (seeds), then the counts,
+    each with its words from `words` (only_this, only_base)."""
+    parts = []
+    if ratios:
+        median = float(np.median(ratios))
+        parts.append(f"{median:.2f} [{min(ratios):.2f}, {max(ratios):.2f}] ({len(ratios)})")
+    for count, text in ((only_this, words[0]), (only_base, words[1]), (neither, "by neither")):
+        if count:
+            parts.append(f"{count} {text}")
+    return "; ".join(parts)
+
+
 def pace(records) -> float:
     """Seconds per 100k env steps of the run's median epoch (wall-clock between evaluations).
 

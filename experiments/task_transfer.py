@@ -427,10 +427,10 @@ def paired(study: TaskTransferConfig) -> list[dict]:
         }
         for threshold in study.thresholds:
             hits = [tuple(summarize.first_reach(r, threshold) for r in pair) for pair in pairs]
-            row[f"ratio_{threshold}"] = [a[0] / b[0] for a, b in hits if a and b]
-            row[f"only_this_{threshold}"] = sum(bool(a) and not b for a, b in hits)
-            row[f"only_base_{threshold}"] = sum(bool(b) and not a for a, b in hits)
-            row[f"neither_{threshold}"] = sum(not a and not b for a, b in hits)
+            reach = summarize.paired_reach(hits)
+            row[f"ratio_{threshold}"] = reach["steps"]
+            for key in ("only_this", "only_base", "neither"):
+                row[f"{key}_{threshold}"] = reach[key]
         rows.append(row)
     return rows
 
@@ -443,17 +443,11 @@ def _paired_markdown(rows: list[dict], thresholds) -> str:
         return text
 
     def steps(row, threshold):
-        ratios, parts = row[f"ratio_{threshold}"], []
-        if ratios:
-            parts.append(f"{spread(ratios, '.2f')} ({len(ratios)})")
-        for key, words in (
-            ("only_this", "reached only by the condition"),
-            ("only_base", "only by the baseline"),
-            ("neither", "by neither"),
-        ):
-            if row[f"{key}_{threshold}"]:
-                parts.append(f"{row[f'{key}_{threshold}']} {words}")
-        return "; ".join(parts)
+        return summarize.paired_reach_cell(
+            row[f"ratio_{threshold}"],
+            *(row[f"{k}_{threshold}"] for k in ("only_this", "only_base", "neither")),
+            words=("reached only by the condition", "only by the baseline"),
+        )
 
     header = " | ".join(f"steps to {t}" for t in thresholds)
     lines = [

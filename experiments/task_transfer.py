@@ -39,6 +39,7 @@ run both carry from is one job), so one command trains both sides of the compari
 import csv
 import dataclasses
 import functools
+import math
 import pathlib
 from typing import Literal
 
@@ -336,11 +337,15 @@ def report(study: TaskTransferConfig) -> str:
                 steps = row[f"steps_to_{t}"]
                 cells += [np.median(steps) if steps else "", row[f"missed_{t}"]]
             writer.writerow([*cells, np.median(row["pace"])])
+    # Curves that stay low (the hand tasks in a short budget) are drawn on [0, peak + 0.1]
+    # rather than [0, 1], so their differences can be seen.
+    peak = max(max(row["best"]) for row in rows if row["path"].startswith(study.target))
     plot.plot_runs(
         [folder for _, folder in folders],
         out / "task_transfer.png",
         [condition for condition, _ in folders],
         title=f"{' + '.join((study.source, *study.also_from))} -> {study.target}",
+        ymax=None if peak >= 0.5 else math.ceil(peak * 10 + 0.5) / 10,
     )
     if study.video:
         from experiments import evaluate

@@ -337,8 +337,8 @@ def report(study: TaskTransferConfig) -> str:
                 steps = row[f"steps_to_{t}"]
                 cells += [np.median(steps) if steps else "", row[f"missed_{t}"]]
             writer.writerow([*cells, np.median(row["pace"])])
-    # Curves that stay low (the hand tasks in a short budget) are drawn on [0, peak + 0.1]
-    # rather than [0, 1], so their differences can be seen.
+    # Curves whose best stays below 0.5 (the hand tasks in a short budget) are drawn up to the
+    # first tenth at least 0.05 above it, not to 1, so their differences can be seen.
     peak = max(max(row["best"]) for row in rows if row["path"].startswith(study.target))
     plot.plot_runs(
         [folder for _, folder in folders],

@@ -441,11 +441,8 @@ def paired(study: TaskTransferConfig) -> list[dict]:
 
 
 def _paired_markdown(rows: list[dict], thresholds) -> str:
-    def spread(values, fmt="+.2f"):
-        text = format(float(np.median(values)), fmt)
-        if len(values) > 1:
-            text += f" [{min(values):{fmt}}, {max(values):{fmt}}]"
-        return text
+    def spread(values):
+        return summarize._spread(values, lambda v: f"{v:+.2f}")
 
     def steps(row, threshold):
         return summarize.paired_reach_cell(

@@ -6,8 +6,10 @@ import pathlib
 from collections.abc import Mapping
 from typing import Literal
 
+from agents.cvae.config import CVAEConfig
 from agents.ddpg_her.config import DDPGConfig
 from agents.learner import LEARNERS
+from agents.sac_her.config import SACConfig
 from experiments import presets
 
 # Published schedule: epochs of 50 cycles, 10 for FetchReach (baselines DEFAULT_ENV_PARAMS).
@@ -24,6 +26,7 @@ RESUME_MAY_CHANGE = (
     "num_threads",
     "overwrite",
     "resume",
+    "lock_wait",
     "preset",
     "run_root",
     "experiment",
@@ -83,6 +86,9 @@ class TrainConfig:
     """Continue an existing run from its latest checkpoint. Every setting must equal the
     checkpoint's except epochs, max-env-steps, max-minutes, stop-at-success, video,
     video-episodes, num-threads, run-root, experiment, init-from and agent.cvae.init-from."""
+    lock_wait: float = 0.0
+    """Seconds to wait for another process writing the same run directory to end (0: refuse
+    at once). A run folder has one writer: a second is refused with the holder's pid and host."""
     init_from: pathlib.Path | None = None
     """Start from a saved policy: a run directory or a checkpoint file."""
     video: bool = True
@@ -121,6 +127,8 @@ class TrainConfig:
             raise ValueError(f"cycles_per_epoch must be positive, got {self.cycles}")
         if self.num_threads < 0:
             raise ValueError(f"num_threads must be non-negative, got {self.num_threads}")
+        if not self.lock_wait >= 0:
+            raise ValueError(f"lock_wait must be non-negative, got {self.lock_wait}")
         if self.overwrite and self.resume:
             raise ValueError("choose one of --overwrite and --resume")
         if self.touch_sensors != "none" and self.task not in tasks.names_by_tag("hand"):
@@ -208,3 +216,165 @@ def to_dict(config) -> dict:
             value = list(value)
         out[field.name] = value
     return out
+
+
+def saved_agent_config(saved_config, what: str) -> DDPGConfig:
+    """The agent settings (`DDPGConfig`) of a saved run's config, checked.
+
+    Settings this version does not know, or a config that is not a mapping of settings, are
+    refused rather than ignored: a setting of another version may change what the saved
+    networks mean. Runs saved before a setting existed get its default.
+
+    Args:
+        saved_config: the "config" entry of a checkpoint or a config.json.
+        what: the file it came from, for messages.
+
+    Raises:
+        ValueError: one line naming the unknown or malformed settings.
+    """
+    if not isinstance(saved_config, dict):
+        kind = type(saved_config).__name__
+        raise ValueError(f"{what}: its saved settings are a {kind}, not a mapping")
+    saved = saved_config.get("agent", {})
+    nested = {"cvae": CVAEConfig, "sac": SACConfig}
+
+    def unknown(entry, config_type, prefix: str) -> list[str]:
+        names = {f.name for f in dataclasses.fields(config_type)}
+        found = [f"{prefix}{key}" for key in entry if key not in names]
+        for key, sub_type in nested.items():
+            if config_type is DDPGConfig and isinstance(entry.get(key), dict):
+                found += unknown(entry[key], sub_type, f"{prefix}{key}.")
+        return found
+
+    if not isinstance(saved, dict):
+        raise ValueError(f"{what}: its setting agent is a {type(saved).__name__}")
+    for key in nested:
+        if not isinstance(saved.get(key, {}), dict):
+            kind = type(saved[key]).__name__
+            raise ValueError(f"{what}: its setting agent.{key} is a {kind}, not a mapping")
+    names = unknown(saved, DDPGConfig, "agent.")
+    if names:
+        raise ValueError(
+            f"{what}: its settings {', '.join(names)} are not known to this version of the code"
+        )
+
+    def tuples(entry: dict) -> dict:
+        return {k: tuple(v) if isinstance(v, list) else v for k, v in entry.items()}
+
+    kwargs = tuples(saved)
+    try:
+        if "cvae" in kwargs:
+            cvae = tuples(kwargs["cvae"])
+            # Runs saved before several CVAEs could be fused hold one path or null.
+            if not isinstance(cvae.get("init_from", ()), tuple):
+                cvae["init_from"] = () if cvae["init_from"] is None else (cvae["init_from"],)
+            kwargs["cvae"] = CVAEConfig(**cvae)
+        if "sac" in kwargs:
+            kwargs["sac"] = SACConfig(**tuples(kwargs["sac"]))
+        return DDPGConfig(**kwargs).validate()
+    except (TypeError, ValueError) as error:
+        raise ValueError(f"{what}: its agent settings are malformed: {error}") from None
+
+
+def comparable(saved: dict, what: str) -> dict:
+    """A saved run's config.json as `to_dict` of this version writes it: settings added since
+    it was saved take their defaults, the agent's settings are checked (`saved_agent_config`),
+    the published default schedule is the same as naming it.
+
+    Raises:
+        ValueError: unknown or malformed agent settings, naming them.
+    """
+    defaults = to_dict(TrainConfig(task=str(saved.get("task", "fetch_reach"))))
+    out = {**defaults, **saved, "agent": to_dict(saved_agent_config(saved, what))}
+    out["cycles_per_epoch"] = out["cycles_per_epoch"] or DEFAULT_CYCLES.get(out["task"], 50)
+    return out
+
+
+def setting_differences(a: dict, b: dict, ignore=(), prefix: str = "") -> list[tuple]:
+    """(dotted name, value in a, value in b) of every setting that differs between two config
+    dicts, in name order, leaving out the names (or dotted names) in `ignore`."""
+    out = []
+    for key in sorted(set(a) | set(b)):
+        name = f"{prefix}{key}"
+        if name in ignore:
+            continue
+        x, y = a.get(key), b.get(key)
+        if isinstance(x, dict) and isinstance(y, dict):
+            out += setting_differences(x, y, ignore, f"{name}.")
+        elif x != y:
+            out.append((name, x, y))
+    return out
+
+
+# Settings that say where and how a run was written, not what it learnt: two runs that differ
+# only in these are the same run (kept results, report rows). The starting points are
+# compared through the curves they give, since one hand-off may live in runs/ or in the kept
+# results.
+NOT_RESULTS = (
+    "run_root",
+    "experiment",
+    "overwrite",
+    "resume",
+    "lock_wait",
+    "num_threads",
+    "video",
+    "video_episodes",
+    "preset",
+    "init_from",
+    "agent.cvae.init_from",
+)
+
+
+def run_difference(a: dict, b: dict, ignore=()) -> str | None:
+    """The first setting (other than `NOT_RESULTS` and `ignore`) in which two saved run
+    configs differ, as "agent.hidden_sizes [256, 256] / [8, 8]"; None when they are the same
+    run. The settings of a CVAE that is off in both are not compared. Configs that are not
+    this project's (another tool's runs) are compared as they are.
+    """
+    try:
+        a, b = comparable(a, "a"), comparable(b, "b")
+    except (ValueError, TypeError, AttributeError):
+        pass
+    differences = setting_differences(a, b, (*NOT_RESULTS, *ignore))
+
+    def cvae_off(config) -> bool:
+        agent = config.get("agent") if isinstance(config, dict) else None
+        cvae = agent.get("cvae") if isinstance(agent, dict) else None
+        return isinstance(cvae, dict) and cvae.get("enabled") is False
+
+    if cvae_off(a) and cvae_off(b):  # a CVAE that is off: its settings change nothing
+        differences = [d for d in differences if not d[0].startswith("agent.cvae.")]
+    if not differences:
+        return None
+    # What the run is (its task, goal setting, learner) before what follows from it.
+    first = ("task", "learner", *TASK_SETTINGS)
+    name, x, y = min(differences, key=lambda d: (d[0] not in first, d[0]))
+    return f"{name} {x!r} / {y!r}"
+
+
+def from_dict(saved: dict, what: str = "config.json") -> TrainConfig:
+    """The TrainConfig of a saved run's config dict (a config.json): the inverse of `to_dict`.
+    Settings added since it was saved take their defaults.
+
+    Raises:
+        ValueError: unknown or malformed settings, naming them.
+    """
+    if not isinstance(saved, dict):
+        raise ValueError(f"{what}: its settings are a {type(saved).__name__}, not a mapping")
+    fields = {field.name: field for field in dataclasses.fields(TrainConfig)}
+    unknown = [key for key in saved if key not in fields]
+    if unknown:
+        raise ValueError(f"{what}: its settings {', '.join(unknown)} are not known to this version")
+    kwargs = {}
+    for key, value in saved.items():
+        if key == "agent":
+            value = saved_agent_config(saved, what)
+        elif key in ("run_root", "init_from") and value is not None:
+            value = pathlib.Path(value)
+        elif isinstance(value, list):
+            value = tuple(value)
+        kwargs[key] = value
+    try:
+        return TrainConfig(**kwargs)
+    except TypeError as error:
+        raise ValueError(f"{what}: {error}") from None

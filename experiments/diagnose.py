@@ -28,14 +28,13 @@ import tasks
 from agents.cvae import losses as cvae_losses
 from agents.ddpg_her import her, learning
 from agents.ddpg_her import replay as replay_lib
-from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import SATURATED, kl_weight, policy_params
 from experiments import (
     cli,  # noqa: E402
     io,
 )
-from experiments.config import env_kwargs
-from experiments.loop import Agent, _agent_kwargs, _restore_replay, saved_learner
+from experiments.config import env_kwargs, saved_agent_config
+from experiments.loop import Agent, _restore_replay, saved_learner
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -71,7 +70,7 @@ def main(config: DiagnoseConfig) -> dict:
         required=("config", "state", "replay_episodes", "replay_size", "replay_insert_index"),
     )
     saved_config = latest["config"]
-    agent_config = DDPGConfig(**_agent_kwargs(saved_config["agent"]))
+    agent_config = saved_agent_config(saved_config, str(config.path))
     goal_spec = tasks.load(saved_config["task"], **env_kwargs(saved_config)).task.goal_spec
     if saved_learner(saved_config) != "ddpg":
         raise ValueError(f"{config.path}: diagnose looks inside DDPG + HER runs only")

@@ -7,6 +7,7 @@ then `open_run_dir`). `metrics.jsonl` is appended one whole line at a time; a to
 (a kill mid-write) is dropped with a warning, and rewrites go through a temporary file.
 """
 
+import fcntl
 import json
 import os
 import pathlib
@@ -43,7 +44,35 @@ class RunDirectoryExistsError(FileExistsError):
     """The run directory exists and neither --overwrite nor --resume was given."""
 
 
+class RunLockedError(RuntimeError):
+    """Another process is writing the run directory."""
+
+
 RunStart = Literal["new", "resume", "replace"]
+LOCK = ".lock"
+# What a run writes before its first epoch ends: a folder holding nothing else is a run that
+# never got going (killed while it compiled), started again without --overwrite.
+_STARTUP_FILES = ("config.json", "host.json", "metrics.jsonl", LOCK)
+
+
+def _held(run_dir: pathlib.Path) -> list[pathlib.Path]:
+    """The files of `run_dir` that a new run would lose: all but the lock, temporary files, the
+    files a run writes before its first epoch, and empty folders."""
+    held = []
+    for path in sorted(run_dir.rglob("*")):
+        if path.is_dir() or path.name.endswith(".tmp"):
+            continue
+        relative = path.relative_to(run_dir)
+        startup = len(relative.parts) == 1 and path.name in _STARTUP_FILES
+        if startup and (path.name != "metrics.jsonl" or path.stat().st_size == 0):
+            continue
+        held.append(relative)
+    return held
+
+
+def _listing(files: list[pathlib.Path], limit: int = 6) -> str:
+    names = ", ".join(str(f) for f in files[:limit])
+    return names + (f" and {len(files) - limit} more" if len(files) > limit else "")
 
 
 def inspect_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> RunStart:
@@ -51,10 +80,12 @@ def inspect_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> 
 
     Returns:
         "resume" (continue its latest checkpoint), "replace" (delete what is there first:
-        --overwrite, or a directory that holds no finished epoch) or "new".
+        --overwrite, or a folder that holds only what a run writes before its first epoch) or
+        "new".
 
     Raises:
-        RunDirectoryExistsError: it holds a run and neither flag allows touching it.
+        RunDirectoryExistsError: it holds a run or any other file and neither flag allows
+            touching it (the message lists what --overwrite would remove).
         CheckpointError: --resume where there is nothing to resume.
     """
     run_dir = pathlib.Path(run_dir)
@@ -69,9 +100,19 @@ def inspect_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> 
     old_checkpoint = (checkpoints / "latest.pkl").exists()
     metrics = run_dir / "metrics.jsonl"
     has_metrics = metrics.exists() and metrics.stat().st_size > 0
+    held = _held(run_dir)
     if not (has_checkpoint or old_checkpoint or has_metrics):
-        # Only config.json or temporary files: a run that failed before its first epoch ended.
-        return "replace" if any(run_dir.iterdir()) else "new"
+        if not held:
+            # Only a config.json, host.json, temporary files or the lock: a run that failed
+            # before its first epoch ended. Nothing of value is lost by starting it again.
+            present = [p for p in run_dir.iterdir() if p.name != LOCK]
+            return "replace" if present else "new"
+        if not overwrite:
+            raise RunDirectoryExistsError(
+                f"run directory {run_dir} holds no run to resume but holds {_listing(held)}; "
+                "pass --overwrite to remove them and start a new run there"
+            )
+        return "replace"
     if overwrite:
         return "replace"
     if resume:
@@ -85,16 +126,103 @@ def inspect_run_dir(run_dir: pathlib.Path, *, overwrite: bool, resume: bool) -> 
             )
         raise CheckpointError(f"--resume: no checkpoint in {checkpoints} (only metrics are kept)")
     raise RunDirectoryExistsError(
-        f"run directory {run_dir} exists; pass --resume to continue it or --overwrite to replace it"
+        f"run directory {run_dir} exists (it holds {_listing(held)}); pass --resume to continue "
+        "it or --overwrite to replace it"
     )
 
 
 def open_run_dir(run_dir: pathlib.Path, start: RunStart) -> None:
-    """Prepares `run_dir` for a run that `inspect_run_dir` allowed and that can now start."""
+    """Prepares `run_dir` for a run that `inspect_run_dir` allowed and that can now start: a
+    replaced run's files are removed (all but the lock the caller holds)."""
     run_dir = pathlib.Path(run_dir)
     if start == "replace" and run_dir.exists():
-        shutil.rmtree(run_dir)
+        for path in run_dir.iterdir():
+            if path.name == LOCK:
+                continue
+            if path.is_dir() and not path.is_symlink():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
     (run_dir / "checkpoints").mkdir(parents=True, exist_ok=True)
+
+
+class RunLock:
+    """The one writer of a run directory: an advisory `fcntl` lock on `<run_dir>/.lock`.
+
+    Taken before anything else is written in the folder and held until `release` (or the
+    process's death: the kernel drops the lock with the file descriptor, so a killed run never
+    leaves a stale lock). The lock file names its holder (pid and host) for the message a
+    second writer gets. A folder the lock created and that holds nothing else when the lock is
+    released (a run refused before it started) is removed again; a waiter that then finds its
+    lock file gone takes the lock anew.
+
+    Raises:
+        RunLockedError: another process holds the lock (after `wait` seconds, when given).
+        RunDirectoryExistsError: `run_dir` is a file.
+    """
+
+    def __init__(self, run_dir: pathlib.Path, wait: float = 0.0, poll: float = 0.5):
+        import socket
+        import time
+
+        self.run_dir = pathlib.Path(run_dir)
+        self.path = self.run_dir / LOCK
+        self.created = not self.run_dir.exists()
+        self._descriptor = None
+        deadline = time.monotonic() + wait
+        while self._descriptor is None:
+            if self.run_dir.exists() and not self.run_dir.is_dir():
+                raise RunDirectoryExistsError(f"run directory {self.run_dir} is a file")
+            self.run_dir.mkdir(parents=True, exist_ok=True)
+            descriptor = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(descriptor, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                os.close(descriptor)
+                if time.monotonic() >= deadline:
+                    try:
+                        holder = self.path.read_text(errors="replace").strip()
+                    except FileNotFoundError:
+                        holder = ""
+                    raise RunLockedError(
+                        f"run directory {self.run_dir} is being written by "
+                        f"{holder or 'another process'}; a run folder has one writer (wait for "
+                        "it to end, or stop it)"
+                    ) from None
+                time.sleep(poll)
+                continue
+            try:
+                same = os.stat(self.path).st_ino == os.fstat(descriptor).st_ino
+            except FileNotFoundError:
+                same = False
+            if same:
+                self._descriptor = descriptor
+            else:  # the holder removed the folder as we waited: lock the new one
+                os.close(descriptor)
+        os.ftruncate(self._descriptor, 0)
+        os.write(self._descriptor, f"pid {os.getpid()} on host {socket.gethostname()}\n".encode())
+
+    def release(self) -> None:
+        """Drops the lock; removes the folder when the lock made it and it holds nothing else."""
+        if self._descriptor is None:
+            return
+        left = {p.name for p in self.run_dir.iterdir()}
+        checkpoints = self.run_dir / "checkpoints"
+        if self.created and left <= {LOCK, "checkpoints"}:
+            if not checkpoints.exists() or not any(checkpoints.iterdir()):
+                if checkpoints.exists():
+                    checkpoints.rmdir()
+                self.path.unlink()  # still holding the lock: a waiter sees its file gone
+                self.run_dir.rmdir()
+        fcntl.flock(self._descriptor, fcntl.LOCK_UN)
+        os.close(self._descriptor)
+        self._descriptor = None
+
+    def __enter__(self) -> "RunLock":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.release()
 
 
 def write_text_atomic(path: pathlib.Path, text: str) -> pathlib.Path:

@@ -13,8 +13,14 @@ curve cut short as if it were whole; `--partial` keeps it all the same.
 A run kept before and trained again (its run directory lost and rebuilt: training is
 deterministic for a config and seed on one machine) leaves the kept copy as it is when its curve
 is the same but for the machine's timings, so the minutes a report quotes stay those of the
-first run; a curve that differs replaces the kept one, with a line naming the first epoch that
-differs (the old copy stays in git's history).
+first run; a curve of the same settings that differs (another machine) replaces the kept one,
+with a line naming the first epoch that differs.
+
+Nothing kept is replaced by another run: a run whose settings differ from the kept copy's (any
+setting but where and how it was written, `config.NOT_RESULTS`) is refused with a line naming
+the first differing setting, and the command exits with an error once the rest are kept;
+`--force` keeps it all the same and moves the old copy beside it (`replaced-<n>-<name>`). A run
+kept with `--partial` never replaces a finished one.
 """
 
 import dataclasses
@@ -26,6 +32,7 @@ import types
 import tyro
 
 from experiments import cli, io
+from experiments.config import run_difference
 
 KEPT = ("metrics.jsonl", "config.json", io.HOST, "standard_eval.json", "cvae_policy_eval.json")
 
@@ -41,7 +48,18 @@ class KeepConfig:
     results: pathlib.Path = pathlib.Path("experiments/results")
     """Where kept results live."""
     partial: bool = False
-    """Keep unfinished runs too (still training, or killed before their last epoch)."""
+    """Keep unfinished runs too (still training, or killed before their last epoch); an
+    unfinished run never replaces a finished kept one."""
+    force: bool = False
+    """Keep a run whose settings differ from its kept copy's, moving the old copy beside it."""
+
+
+class KeepRefused(ValueError):
+    """A run would replace a kept one of other settings, or a finished one by an unfinished."""
+
+
+class NotFinished(KeepRefused):
+    """The run has not finished and `--partial` was not given: it is skipped."""
 
 
 def unfinished(run: pathlib.Path) -> str | None:
@@ -101,9 +119,75 @@ def _same_as_kept(run: pathlib.Path, target: pathlib.Path) -> bool:
     return False
 
 
+def _config_of(folder: pathlib.Path) -> dict | None:
+    try:
+        saved = json.loads((folder / "config.json").read_text())
+    except (FileNotFoundError, json.JSONDecodeError):
+        return None
+    return saved if isinstance(saved, dict) else None
+
+
+def _aside(target: pathlib.Path) -> pathlib.Path:
+    """Moves a kept copy out of the way to `replaced-<n>-<name>` beside it; returns where."""
+    n = 1
+    while (aside := target.with_name(f"replaced-{n}-{target.name}")).exists():
+        n += 1
+    target.rename(aside)
+    return aside
+
+
+def keep_run(
+    run: pathlib.Path, target: pathlib.Path, *, partial: bool = False, force: bool = False
+) -> list[pathlib.Path]:
+    """Copies the small files of the run directory `run` to `target` (the kept copy).
+
+    Returns:
+        The files written ([] when the kept copy already holds the same curve).
+
+    Raises:
+        NotFinished: `run` has not finished and `partial` is not set.
+        KeepRefused: the kept copy is another run (other settings: unless `force`, which moves
+            it aside) or is finished where `run` is not; nothing is written then.
+    """
+    run, target = pathlib.Path(run), pathlib.Path(target)
+    if not partial and (why := unfinished(run)) is not None:
+        raise NotFinished(f"{run}: not finished ({why}; --partial keeps it)")
+    kept_config, new_config = _config_of(target), _config_of(run)
+    if (target / "metrics.jsonl").exists():
+        if unfinished(run) is not None and unfinished(target) is None:
+            raise KeepRefused(
+                f"{run} is not finished ({unfinished(run)}) and {target} keeps a finished run: "
+                "an unfinished run never replaces a finished one"
+            )
+        why = None
+        if kept_config is not None and new_config is not None:
+            why = run_difference(kept_config, new_config)
+        if why is not None:
+            if not force:
+                raise KeepRefused(
+                    f"{run} is another run than the one kept in {target}: {why} (kept / this "
+                    "run); --force keeps it and moves the kept copy beside it"
+                )
+            print(f"moved the kept copy of other settings ({why}) to {_aside(target)}")
+    target.mkdir(parents=True, exist_ok=True)
+    same = _same_as_kept(run, target)
+    copied = []
+    for name in KEPT:
+        # An unchanged curve keeps its first copy's files; its host.json (which goes with that
+        # copy's timings) is not replaced, nor added where there was none.
+        if same and ((target / name).exists() or name == io.HOST):
+            continue
+        if (run / name).exists():
+            shutil.copy2(run / name, target / name)
+            copied.append(target / name)
+        elif name == io.HOST and (target / name).exists():
+            (target / name).unlink()  # the replaced copy's host, not this run's
+    return copied
+
+
 def main(config: KeepConfig) -> list[pathlib.Path]:
     root = config.run_root.resolve()
-    copied = []
+    copied, refused = [], []
     for path in config.paths:
         if not path.exists():
             raise FileNotFoundError(f"{path} does not exist")
@@ -111,28 +195,22 @@ def main(config: KeepConfig) -> list[pathlib.Path]:
         if (path / "metrics.jsonl").exists():
             runs = [path]
         for run in runs:
-            why = None if config.partial else unfinished(run)
-            if why is not None:
-                print(f"skipped {run}: not finished ({why}; --partial keeps it)")
-                continue
             try:
                 relative = run.resolve().relative_to(root)
             except ValueError:
                 raise ValueError(f"{run} is not below --run-root {config.run_root}") from None
-            target = config.results / relative
-            target.mkdir(parents=True, exist_ok=True)
-            same = _same_as_kept(run, target)
-            for name in KEPT:
-                # An unchanged curve keeps its first copy's files; its host.json (which goes
-                # with that copy's timings) is not replaced, nor added where there was none.
-                if same and ((target / name).exists() or name == io.HOST):
-                    continue
-                if (run / name).exists():
-                    shutil.copy2(run / name, target / name)
-                    copied.append(target / name)
-                elif name == io.HOST and (target / name).exists():
-                    (target / name).unlink()  # the replaced copy's host, not this run's
+            try:
+                copied += keep_run(
+                    run, config.results / relative, partial=config.partial, force=config.force
+                )
+            except NotFinished as error:
+                print(f"skipped {error}")
+            except KeepRefused as error:
+                print(f"refused: {error}")
+                refused.append(str(error))
     print(f"kept {len(copied)} files under {config.results}")
+    if refused:
+        raise KeepRefused(f"{len(refused)} run(s) refused, nothing of theirs kept: {refused[0]}")
     return copied
 
 

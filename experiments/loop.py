@@ -6,6 +6,7 @@ DDPG + HER or SAC + HER) once, and every training cycle is one call of the jitte
 `train_cycle` (40 x (HER sample + SGD step) + target update).
 """
 
+import dataclasses
 import json
 import pathlib
 import time
@@ -22,10 +23,12 @@ from agents.learner import PolicyParams, make_learner, policy_params
 from agents.types import Episodes
 from experiments import io
 from experiments.config import (
-    DEFAULT_CYCLES,
     RESUME_MAY_CHANGE,
     TrainConfig,
+    comparable,
     env_kwargs,
+    saved_agent_config,
+    setting_differences,
     to_dict,
 )
 from tasks.batched import BatchedGoalEnv
@@ -249,10 +252,21 @@ def train(config: TrainConfig, progress: bool = True) -> dict:
     Returns:
         A summary: final and best evaluation success, env steps, wall-clock, paths.
 
+    The run holds its folder's lock (`io.RunLock`) from before anything is read there to the
+    end: a second writer of the same folder is refused with the holder's pid and host.
+
     Raises:
-        ValueError: a bad setting. RunDirectoryExistsError, CheckpointError: see experiments.io.
+        ValueError: a bad setting. RunDirectoryExistsError, CheckpointError, RunLockedError:
+            see experiments.io.
     """
     config.validate()
+    if config.resume and not config.run_dir.exists():  # before the lock makes the folder
+        raise io.CheckpointError(f"--resume: {config.run_dir} does not exist")
+    with io.RunLock(config.run_dir, wait=config.lock_wait):
+        return _train(config, progress)
+
+
+def _train(config: TrainConfig, progress: bool) -> dict:
     run_dir = config.run_dir
     start = io.inspect_run_dir(run_dir, overwrite=config.overwrite, resume=config.resume)
     config_dict = to_dict(config)
@@ -470,7 +484,6 @@ def load_cvae_into(state, agent: Agent, paths, task: str | None = None):
     takes its members' pooled statistics. A CVAE of another task with other parts is carried
     through their feature map (`agents.carry`).
     """
-    import dataclasses
 
     from agents.cvae import fusion
     from agents.cvae.learning import load_cvae, make_cvae
@@ -614,14 +627,28 @@ def evaluate_policy(
         raise ValueError(f"policy must be 'actor' or 'cvae', got {policy!r}")
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})
-    agent_config = DDPGConfig(**_agent_kwargs(saved_config.get("agent", {})))
+    try:
+        agent_config = saved_agent_config(saved_config, str(checkpoint))
+    except ValueError as error:
+        raise io.CheckpointError(str(error)) from None
     if policy == "cvae" and not agent_config.cvae.enabled:
         raise ValueError(f"--policy cvae: the run of {checkpoint} has no CVAE")
     options = env_kwargs(saved_config) if task_kwargs is None else task_kwargs
     env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
     agent = Agent(agent_config, env.goal_spec, saved_learner(saved_config))
     state = agent.learner.init(jax.random.PRNGKey(0))
-    state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
+    saved = payload["state"]
+    if not isinstance(saved, io.SavedTree):
+        raise io.CheckpointError(f"checkpoint {checkpoint} holds no training state")
+    # Only what acting reads: a kept hand-off holds the policy's fields alone.
+    fields = (*agent.learner.policy_fields, *(("cvae_state", "cvae_stats") * (policy == "cvae")))
+    restored = {
+        field: io.restore_like(
+            getattr(state, field), saved.subtree(f".{field}"), f"{field} of {checkpoint}"
+        )
+        for field in fields
+    }
+    state = state._replace(**restored)
     act = agent.cvae_act if policy == "cvae" else agent.act
     _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False, act)
     return float(np.mean(success, dtype=np.float64)), (agent, state)
@@ -633,41 +660,19 @@ def check_resumable(saved_config: dict, config: TrainConfig) -> None:
     starting points already used); settings added since the checkpoint count as defaults."""
     if not isinstance(saved_config, dict):
         raise io.CheckpointError("--resume: the checkpoint holds no settings")
-    defaults = to_dict(TrainConfig(task=str(saved_config.get("task", "fetch_reach"))))
-    saved = {**defaults, **saved_config}
     try:
-        saved["agent"] = to_dict(DDPGConfig(**_agent_kwargs(saved["agent"])))
-    except (TypeError, AttributeError) as error:
-        raise io.CheckpointError(
-            f"--resume: the checkpoint's agent settings are not this version's: {error}"
-        ) from None
-    current = to_dict(config)
-    # The published default schedule is the same as naming it.
-    for entry in (saved, current):
-        cycles = entry["cycles_per_epoch"]
-        entry["cycles_per_epoch"] = cycles or DEFAULT_CYCLES.get(entry["task"], 50)
-    differences = []
-    for key in sorted(set(saved) | set(current)):
-        if key in RESUME_MAY_CHANGE:
-            continue
-        differences += _differences(saved.get(key), current.get(key), key)
-    differences = [line for line in differences if line.split(" ")[0] not in RESUME_MAY_CHANGE]
+        saved = comparable(saved_config, "--resume: the checkpoint")
+    except ValueError as error:
+        raise io.CheckpointError(str(error)) from None
+    current = comparable(to_dict(config), "this run")
+    differences = setting_differences(saved, current, RESUME_MAY_CHANGE)
     if differences:
         raise io.CheckpointError(
-            "--resume: this run's settings differ from its checkpoint's: " + "; ".join(differences)
+            "--resume: this run's settings differ from its checkpoint's: "
+            + "; ".join(
+                f"{name} is {a!r} in the checkpoint, {b!r} now" for name, a, b in differences
+            )
         )
-
-
-def _differences(saved, current, name: str) -> list[str]:
-    if isinstance(saved, dict) and isinstance(current, dict):
-        return [
-            line
-            for key in sorted(set(saved) | set(current))
-            for line in _differences(saved.get(key), current.get(key), f"{name}.{key}")
-        ]
-    if saved == current:
-        return []
-    return [f"{name} is {saved!r} in the checkpoint, {current!r} now"]
 
 
 def saved_learner(saved_config) -> str:
@@ -678,23 +683,3 @@ def saved_learner(saved_config) -> str:
     if name not in LEARNERS:
         raise io.CheckpointError(f"the checkpoint's learner {name!r} is not one of {LEARNERS}")
     return name
-
-
-def _agent_kwargs(saved: dict) -> dict:
-    """DDPGConfig keyword arguments from a saved config.json's "agent" entry."""
-    from agents.cvae.config import CVAEConfig
-    from agents.sac_her.config import SACConfig
-
-    def tuples(entry: dict) -> dict:
-        return {k: tuple(v) if isinstance(v, list) else v for k, v in entry.items()}
-
-    kwargs = tuples(saved)
-    if isinstance(kwargs.get("cvae"), dict):
-        cvae = tuples(kwargs["cvae"])
-        # Runs saved before several CVAEs could be fused hold one path or null.
-        if not isinstance(cvae.get("init_from", ()), tuple):
-            cvae["init_from"] = () if cvae["init_from"] is None else (cvae["init_from"],)
-        kwargs["cvae"] = CVAEConfig(**cvae)
-    if isinstance(kwargs.get("sac"), dict):
-        kwargs["sac"] = SACConfig(**tuples(kwargs["sac"]))
-    return kwargs

@@ -8,11 +8,13 @@ missing and is shown as a count).
 """
 
 import dataclasses
+import json
 import pathlib
 
 import numpy as np
 
 from experiments import cli
+from experiments.config import run_difference
 from experiments.io import read_metrics
 from experiments.plot import _runs
 
@@ -79,6 +81,30 @@ def _spread(values, fmt):
     return text
 
 
+def check_seeds(path: pathlib.Path, runs: list[pathlib.Path]) -> None:
+    """Checks that the runs of one row are seeds of one run: their config.json files differ in
+    nothing but the seed and where they were written (`config.NOT_RESULTS`).
+
+    Raises:
+        ValueError: one line naming two runs and their first differing setting.
+    """
+    configs = []
+    for run in runs:
+        try:
+            saved = json.loads((run / "config.json").read_text())
+        except (FileNotFoundError, json.JSONDecodeError):
+            continue  # a run of another tool, or an old copy without its settings
+        if isinstance(saved, dict):
+            configs.append((run, saved))
+    for run, saved in configs[1:]:
+        why = run_difference(configs[0][1], saved, ignore=("seed",))
+        if why is not None:
+            raise ValueError(
+                f"{path}: {run.name} is not another seed of {configs[0][0].name}: they differ in "
+                f"{why}; a report row is the seeds of one run"
+            )
+
+
 def summarize(
     path: pathlib.Path,
     thresholds=(0.5, 0.9),
@@ -92,9 +118,11 @@ def summarize(
             instead of raising.
 
     Raises:
-        ValueError: a seed without evaluations (unless skipped), or none left.
+        ValueError: a seed without evaluations (unless skipped), or none left; runs that are
+            not seeds of one run (`check_seeds`).
     """
     runs = _runs(path)
+    check_seeds(path, runs)
     per_seed = [read_metrics(run) for run in runs]
     evaluated = [any("eval/success_rate" in record for record in r) for r in per_seed]
     if skip_unevaluated:

@@ -24,3 +24,23 @@ def tiny_config(run_root: pathlib.Path, **overrides) -> TrainConfig:
         agent=TINY_AGENT,
     )
     return dataclasses.replace(config, **overrides)
+
+
+def train_flags(config: TrainConfig) -> list[str]:
+    """The `python -m experiments.train` flags of a tiny run's config."""
+    return [
+        f"--task={config.task}",
+        f"--seed={config.seed}",
+        f"--run-root={config.run_root}",
+        f"--epochs={config.epochs}",
+        f"--cycles-per-epoch={config.cycles_per_epoch}",
+        f"--num-envs={config.num_envs}",
+        f"--num-threads={config.num_threads}",
+        f"--eval-episodes={config.eval_episodes}",
+        "--no-video",
+        "--agent.hidden-sizes",
+        *[str(size) for size in config.agent.hidden_sizes],
+        f"--agent.batch-size={config.agent.batch_size}",
+        f"--agent.n-batches={config.agent.n_batches}",
+        f"--agent.buffer-size={config.agent.buffer_size}",
+    ]

@@ -17,7 +17,7 @@ from agents.checkpoint import FAULT_VARIABLE
 from experiments import io
 from experiments.config import TrainConfig
 from experiments.loop import train
-from tests.helpers import tiny_config
+from tests.helpers import tiny_config, train_flags
 
 pytestmark = pytest.mark.verdict("resumed exactly")
 REPOSITORY = pathlib.Path(__file__).resolve().parents[2]
@@ -33,25 +33,6 @@ def _config(run_root: pathlib.Path, **overrides) -> TrainConfig:
     )
 
 
-def _flags(config: TrainConfig) -> list[str]:
-    return [
-        f"--task={config.task}",
-        f"--seed={config.seed}",
-        f"--run-root={config.run_root}",
-        f"--epochs={config.epochs}",
-        f"--cycles-per-epoch={config.cycles_per_epoch}",
-        f"--num-envs={config.num_envs}",
-        f"--num-threads={config.num_threads}",
-        f"--eval-episodes={config.eval_episodes}",
-        "--no-video",
-        "--agent.hidden-sizes",
-        *[str(size) for size in config.agent.hidden_sizes],
-        f"--agent.batch-size={config.agent.batch_size}",
-        f"--agent.n-batches={config.agent.n_batches}",
-        f"--agent.buffer-size={config.agent.buffer_size}",
-    ]
-
-
 def _environment(**extra) -> dict:
     # The child inherits the session's XLA compilation cache (tests/conftest.py), so it compiles
     # nothing anew.
@@ -60,7 +41,7 @@ def _environment(**extra) -> dict:
 
 def _start(config: TrainConfig, **environment) -> subprocess.Popen:
     return subprocess.Popen(
-        [sys.executable, "-m", "experiments.train", *_flags(config)],
+        [sys.executable, "-m", "experiments.train", *train_flags(config)],
         cwd=REPOSITORY,
         env=_environment(**environment),
         stdout=subprocess.DEVNULL,

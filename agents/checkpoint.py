@@ -157,13 +157,16 @@ def _decode(value, arrays: Mapping[str, np.ndarray], where: str):
     return {key: _decode(item, arrays, where) for key, item in value.items()}
 
 
-def save(path: pathlib.Path, payload: Mapping[str, Any], kind: str) -> pathlib.Path:
+def save(
+    path: pathlib.Path, payload: Mapping[str, Any], kind: str, compress: bool = False
+) -> pathlib.Path:
     """Writes `payload` (plain values, arrays and pytrees of arrays) atomically.
 
     Args:
         path: the file to write (conventionally `*.npz`); its folder is created.
         payload: str keys; values of plain JSON types, arrays, tuples, or pytrees of arrays.
         kind: what the file holds, one of `KINDS`.
+        compress: deflate the arrays (kept hand-offs in git; `load` reads either).
 
     Returns:
         `path`.
@@ -187,7 +190,7 @@ def save(path: pathlib.Path, payload: Mapping[str, Any], kind: str) -> pathlib.P
     members[_MANIFEST] = np.frombuffer(text, dtype=np.uint8)
     temporary = path.with_name(path.name + ".tmp")
     with open(temporary, "wb") as file:
-        np.savez(file, **members)
+        (np.savez_compressed if compress else np.savez)(file, **members)
         file.flush()
         if fault_here("checkpoint"):
             file.truncate(file.tell() // 2)

@@ -1,0 +1,178 @@
+"""Studies as data: one short module per study declares its cells, thresholds and comparisons;
+`python -m experiments.study NAME` runs, resumes, keeps and reports any of them.
+
+A study module defines `STUDY`, a `Study`. Its cells are complete run configurations (the same
+`TrainConfig` that `experiments.train` takes) with a name and the cells they need: a chain's
+earlier settings (`policy_from`: start from the best policy of those cells; `cvae_from`: carry
+their CVAE), a transfer's source run. The engine (`experiments.study`) gives every cell its seed,
+its run directory (from the cell's name) and the paths of what it needs.
+"""
+
+import dataclasses
+import importlib
+import pkgutil
+from typing import Literal
+
+from experiments.config import TrainConfig
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Evaluation:
+    """An evaluation of a finished cell's best policy, written beside its metrics as `file`.
+
+    Attributes:
+        file: the JSON file it writes in the run directory (kept with the run).
+        episodes: evaluation episodes.
+        task_settings: run settings that replace the cell's own for the evaluation (e.g.
+            `{"goal_setting": None}`: the task's standard goal distribution).
+        policy: "actor" or "cvae" (the CVAE alone as a policy).
+        seed_offset: added to the cell's seed to seed the evaluation's episodes.
+    """
+
+    file: str
+    episodes: int
+    task_settings: tuple[tuple[str, object], ...] = ()
+    policy: Literal["actor", "cvae"] = "actor"
+    seed_offset: int = 31_337
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Cell:
+    """One run of a study, for every seed.
+
+    Attributes:
+        name: its folder below the study and task (`scratch/0_far_left`); unique in the study.
+        config: the run's whole configuration; the engine sets its seed, run root, experiment
+            name, `init_from` and `agent.cvae.init_from`.
+        policy_from: cells (same seed) whose best policy, by evaluation success on its own
+            setting, this run starts from (`init_from`).
+        cvae_from: cells (same seed) whose CVAEs this run carries (`agent.cvae.init_from`;
+            several are fused).
+        condition: the arm it belongs to (a curve of the report).
+        stratum: the setting it is an arm on (a panel of the report; comparisons pair cells of
+            one stratum and seed).
+        evaluations: evaluations of its best policy once it has finished.
+    """
+
+    name: str
+    config: TrainConfig
+    policy_from: tuple[str, ...] = ()
+    cvae_from: tuple[str, ...] = ()
+    condition: str = ""
+    stratum: str = ""
+    evaluations: tuple[Evaluation, ...] = ()
+
+    @property
+    def needs(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys((*self.policy_from, *self.cvae_from)))
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Comparison:
+    """One comparison a study reports: `condition` against `baseline`, cell by cell paired on
+    the same stratum and seed (strata where either has no cell are left out).
+
+    Attributes:
+        strata: the strata it covers (empty: every stratum both have).
+    """
+
+    condition: str
+    baseline: str
+    strata: tuple[str, ...] = ()
+
+    @property
+    def name(self) -> str:
+        return f"{self.condition} vs {self.baseline}"
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Study:
+    """A study: its cells, what it measures and how it is reported.
+
+    Attributes:
+        name: the study's name (its module's, its folder under runs/ and the kept results).
+        question: one line: what it asks.
+        cells: every cell, each after the cells it needs.
+        seeds: the seeds it runs by default.
+        thresholds: success levels whose steps are reported (the first is the headline).
+        comparisons: the comparisons it reports, with intervals.
+        labels: condition -> its name in tables and figures.
+    """
+
+    name: str
+    question: str
+    cells: tuple[Cell, ...]
+    seeds: tuple[int, ...] = (0, 1, 2)
+    thresholds: tuple[float, ...] = (0.5, 0.9)
+    comparisons: tuple[Comparison, ...] = ()
+    labels: tuple[tuple[str, str], ...] = ()
+
+    def __post_init__(self):
+        seen = set()
+        for cell in self.cells:
+            if cell.name in seen:
+                raise ValueError(f"study {self.name}: cell {cell.name} is declared twice")
+            missing = [name for name in cell.needs if name not in seen]
+            if missing:
+                raise ValueError(
+                    f"study {self.name}: cell {cell.name} needs {missing[0]}, which is not "
+                    "declared before it"
+                )
+            seen.add(cell.name)
+        conditions = {cell.condition for cell in self.cells}
+        for comparison in self.comparisons:
+            for arm in (comparison.condition, comparison.baseline):
+                if arm not in conditions:
+                    raise ValueError(
+                        f"study {self.name}: comparison {comparison.name} names {arm!r}, not "
+                        f"one of its conditions {sorted(conditions)}"
+                    )
+
+    def cell(self, name: str) -> Cell:
+        for cell in self.cells:
+            if cell.name == name:
+                return cell
+        raise KeyError(f"study {self.name} has no cell {name!r}")
+
+    @property
+    def conditions(self) -> tuple[str, ...]:
+        """The conditions, in the order of `labels`, then in the cells' order."""
+        present = dict.fromkeys(cell.condition for cell in self.cells)
+        ordered = [name for name, _ in self.labels if name in present]
+        return tuple(dict.fromkeys([*ordered, *present]))
+
+    @property
+    def strata(self) -> tuple[str, ...]:
+        return tuple(dict.fromkeys(cell.stratum for cell in self.cells))
+
+    def label(self, condition: str) -> str:
+        return dict(self.labels).get(condition, condition)
+
+
+def names() -> tuple[str, ...]:
+    """The registered studies: every module of this package that defines `STUDY`."""
+    found = []
+    for module in pkgutil.iter_modules(__path__):
+        if not module.name.startswith("_") and hasattr(_module(module.name), "STUDY"):
+            found.append(module.name)
+    return tuple(sorted(found))
+
+
+def _module(name: str):
+    return importlib.import_module(f"{__name__}.{name}")
+
+
+def get(name: str) -> Study:
+    """The study called `name`.
+
+    Raises:
+        ValueError: no such study, naming the closest and the known ones.
+    """
+    import difflib
+
+    known = names()
+    if name not in known:
+        close = difflib.get_close_matches(name, known, n=1)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        raise ValueError(f"unknown study {name!r}; {hint}known: {', '.join(known)}")
+    return _module(name).STUDY

@@ -1,0 +1,111 @@
+"""What the goal-transfer studies share: a task's goal settings learnt one after another, under
+five conditions, as cells of a `Study`.
+
+For setting k: (a) `scratch`, random initialisation, vanilla HER; (b) `best_earlier`, starts
+from the best policy (by evaluation success on its own setting) of every earlier run of its
+chain; (c) `cvae`, random initialisation guided by one CVAE that was trained on every earlier
+setting's data and keeps learning (carried from the chain's previous run, never frozen);
+(d) `both`, (b) and (c); (e) `no_her`, DDPG without HER. Setting 0 of (b) is (a)'s run and
+setting 0 of (d) is (c)'s. The last run of each chain is also evaluated on the task's standard
+goal distribution.
+"""
+
+import dataclasses
+
+from agents.cvae.config import CVAEConfig
+from agents.ddpg_her.config import DDPGConfig
+from experiments.config import TrainConfig
+from experiments.studies import Cell, Comparison, Evaluation, Study
+
+CONDITIONS = ("scratch", "best_earlier", "cvae", "both", "no_her")
+LABELS = (
+    ("scratch", "(a) scratch"),
+    ("best_earlier", "(b) best earlier policy"),
+    ("cvae", "(c) accumulating CVAE"),
+    ("both", "(d) both"),
+    ("no_her", "(e) no HER"),
+)
+STANDARD_EVAL = "standard_eval.json"
+COMPARISONS = (
+    *(Comparison(condition=c, baseline="scratch") for c in CONDITIONS[1:]),
+    Comparison(condition="both", baseline="best_earlier"),
+)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Schedule:
+    """The shared schedule of every run of a goal-transfer study."""
+
+    epochs: int
+    cycles_per_epoch: int
+    num_envs: int
+    eval_episodes: int
+    agent: DDPGConfig
+    """The learner's settings of (a); the other conditions change HER or the CVAE only."""
+    guidance: CVAEConfig
+    """The CVAE of the guided conditions (its `enabled` and `init_from` are set per cell)."""
+
+
+def goal_transfer_study(
+    *,
+    name: str,
+    task: str,
+    settings: tuple[str, ...],
+    schedule: Schedule,
+    thresholds: tuple[float, ...],
+    question: str,
+    conditions: tuple[str, ...] = CONDITIONS,
+) -> Study:
+    """The cells of every condition's chain over `settings`, in the order they can run."""
+    base = TrainConfig(
+        task=task,
+        epochs=schedule.epochs,
+        cycles_per_epoch=schedule.cycles_per_epoch,
+        num_envs=schedule.num_envs,
+        eval_episodes=schedule.eval_episodes,
+        video=False,
+        agent=schedule.agent,
+    )
+    guided = dataclasses.replace(schedule.guidance, enabled=True, init_from=())
+
+    def cell_name(condition: str, index: int) -> str:
+        if index == 0:  # nothing earlier: (b) is (a)'s run and (d) is (c)'s
+            condition = {"best_earlier": "scratch", "both": "cvae"}.get(condition, condition)
+        return f"{condition}/{index}_{settings[index]}"
+
+    cells: dict[str, Cell] = {}
+    last = len(settings) - 1
+    standard = Evaluation(
+        file=STANDARD_EVAL,
+        episodes=5 * schedule.eval_episodes,
+        task_settings=(("goal_setting", None),),
+    )
+    for index, setting in enumerate(settings):
+        for condition in conditions:
+            name_k = cell_name(condition, index)
+            earlier = [cell_name(condition, k) for k in range(index)]
+            agent = schedule.agent
+            if condition in ("cvae", "both"):
+                agent = dataclasses.replace(agent, cvae=guided)
+            if condition == "no_her":
+                agent = dataclasses.replace(agent, replay_strategy="none")
+            cell = Cell(
+                name=name_k,
+                config=dataclasses.replace(base, goal_setting=setting, agent=agent),
+                policy_from=tuple(earlier) if condition in ("best_earlier", "both") else (),
+                cvae_from=earlier[-1:] if condition in ("cvae", "both") else (),
+                condition=condition,
+                stratum=f"{index}_{setting}",
+                evaluations=(standard,) if index == last else (),
+            )
+            if name_k in cells:  # setting 0 of (b) or (d): the same run, now in two chains
+                cell = dataclasses.replace(cells[name_k], evaluations=cell.evaluations)
+            cells[name_k] = cell
+    return Study(
+        name=name,
+        question=question,
+        cells=tuple(cells.values()),
+        thresholds=thresholds,
+        comparisons=tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions)),
+        labels=LABELS,
+    )

@@ -1,0 +1,31 @@
+"""Does what was learnt on earlier goal settings of pick-and-place make the next one faster to
+learn, carried as the best earlier policy, as one accumulating CVAE, or both?"""
+
+from agents.cvae.config import CVAEConfig
+from agents.ddpg_her.config import DDPGConfig
+from experiments.studies._goal_transfer import Schedule, goal_transfer_study
+
+# 16 epochs of 50 cycles of 38 episodes (1.52M steps) a setting, the `fast` recipe's learner
+# (batch 1024, 40 SGD steps a cycle, 128 x 3 networks): 12 epochs were too few for a quadrant
+# learnt from scratch (the left-quarter source reached 0.56 at 1.14M steps with 256 x 3
+# networks; 128 x 3 ones need about a third more steps, the recipe sweep).
+SCHEDULE = Schedule(
+    epochs=16,
+    cycles_per_epoch=50,
+    num_envs=38,
+    eval_episodes=50,
+    agent=DDPGConfig(hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=40),
+    # The KL toward the CVAE (alpha 0.05, moment estimate of 8 samples) with the CVAE's std
+    # floored at the policy's own 0.2: the floor 1e-3 saturated the actor toward a strong CVAE.
+    guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=0.2),
+)
+
+STUDY = goal_transfer_study(
+    name="goal_transfer_fetch_pick_and_place",
+    task="fetch_pick_and_place",
+    settings=("far_left", "far_right", "near_left", "near_right", "raised"),
+    schedule=SCHEDULE,
+    thresholds=(0.5, 0.9),
+    question="pick-and-place's five goal settings one after another: does the earlier policy, "
+    "an accumulating CVAE, or both make the next setting faster to learn?",
+)

@@ -1,0 +1,396 @@
+"""Runs, resumes, keeps and reports any study of `experiments/studies/`:
+
+    python -m experiments.study --list
+    python -m experiments.study goal_transfer_fetch_reach --plan
+    python -m experiments.study goal_transfer_fetch_reach [--seeds 0 1 2] [--ray]
+    python -m experiments.study goal_transfer_fetch_reach --report-only
+
+Every cell of a study is one `experiments.train` run per seed, in
+`runs/<study>/<task>/<cell>/seed_<n>/`. As a cell finishes, the study keeps it under
+`experiments/results/<study>/<task>/<cell>/seed_<n>/`: its metrics, config, host and evaluation
+records (`experiments.keep.keep_run`, which refuses a run of other settings than the kept one),
+and the small hand-off files that later cells read, as the project's own checkpoints: the best
+policy (`checkpoints/best.npz`, its policy's networks and normaliser only) for a cell that
+others start from or that is evaluated, the CVAE (`checkpoints/cvae.npz`) for one whose CVAE is
+carried, listed with their SHA-256 in `handoff.json`. A cell that needs an earlier one reads
+the kept hand-off, so a fresh clone with an empty `runs/` continues a study; a kept cell without
+the hand-off a later cell needs (kept before the study kept hand-offs) is trained again, and
+its kept curve checks the retrained one. A hand-off that `handoff.json` lists but that is
+missing or damaged is an error naming it; nothing kept is overwritten.
+"""
+
+import dataclasses
+import hashlib
+import json
+import pathlib
+import shutil
+import time
+
+import tyro
+
+from experiments import cli, grid, io, keep
+from experiments.studies import Cell, Evaluation, Study
+
+RUNS, RESULTS = pathlib.Path("runs"), pathlib.Path("experiments/results")
+HANDOFF = "handoff.json"
+POLICY, CVAE = "checkpoints/best.npz", "checkpoints/cvae.npz"
+
+
+class HandoffError(io.CheckpointError):
+    """A kept hand-off listed in handoff.json is missing or damaged."""
+
+
+@dataclasses.dataclass(frozen=True)
+class Where:
+    """Where a study's runs train and where they are kept."""
+
+    run_root: pathlib.Path = RUNS
+    results: pathlib.Path = RESULTS
+
+    def run_dir(self, study: Study, cell: Cell, seed: int) -> pathlib.Path:
+        return self.run_root / study.name / cell.config.task / cell.name / f"seed_{seed}"
+
+    def kept_dir(self, study: Study, cell: Cell, seed: int) -> pathlib.Path:
+        return self.results / study.name / cell.config.task / cell.name / f"seed_{seed}"
+
+
+def handoffs(study: Study) -> dict[str, tuple[str, ...]]:
+    """cell name -> the hand-off files its kept copy holds (`POLICY`, `CVAE`): the policy of a
+    cell that others start from or that is evaluated, the CVAE of one that is carried."""
+    out: dict[str, set] = {cell.name: set() for cell in study.cells}
+    for cell in study.cells:
+        for name in cell.policy_from:
+            out[name].add(POLICY)
+        for name in cell.cvae_from:
+            out[name].add(CVAE)
+        if cell.evaluations:
+            out[cell.name].add(POLICY)
+    return {name: tuple(sorted(files)) for name, files in out.items()}
+
+
+def _sha256(path: pathlib.Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def handoff_present(kept: pathlib.Path, files: tuple[str, ...]) -> bool:
+    """Whether the kept copy `kept` holds the hand-off `files`, checked against handoff.json.
+
+    Returns:
+        False when it has no handoff.json (a cell kept before the study kept hand-offs) or one
+        that does not list them.
+
+    Raises:
+        HandoffError: a listed file is missing or its SHA-256 differs (damaged), named.
+    """
+    if not files:
+        return True
+    try:
+        listed = json.loads((kept / HANDOFF).read_text())
+    except FileNotFoundError:
+        return False
+    except json.JSONDecodeError as error:
+        raise HandoffError(f"{kept / HANDOFF} is damaged: {error}") from None
+    if not isinstance(listed, dict) or not set(files) <= set(listed):
+        return False
+    for name in files:
+        path = kept / name
+        if not path.exists():
+            raise HandoffError(
+                f"kept hand-off {path} is missing ({kept / HANDOFF} lists it); restore it from "
+                "git (git checkout -- PATH) or delete the cell's kept folder to train it again"
+            )
+        if _sha256(path) != listed[name]:
+            raise HandoffError(
+                f"kept hand-off {path} is damaged (its SHA-256 differs from {kept / HANDOFF}); "
+                "restore it from git (git checkout -- PATH) or delete the cell's kept folder "
+                "to train it again"
+            )
+    return True
+
+
+def _finished(folder: pathlib.Path) -> bool:
+    return (folder / "metrics.jsonl").exists() and keep.unfinished(folder) is None
+
+
+@dataclasses.dataclass(frozen=True)
+class Step:
+    """What a study does for one cell and seed: "train" (train or resume, then keep),
+    "evaluate" (a kept cell's missing evaluation, from its kept policy) or "kept"."""
+
+    cell: Cell
+    seed: int
+    action: str
+    why: str = ""
+
+    @property
+    def key(self) -> str:
+        return f"{self.cell.name}/seed_{self.seed}"
+
+
+def plan(study: Study, seeds: tuple[int, ...], where: Where) -> list[Step]:
+    """Each cell's step for each seed, in the order they can run.
+
+    A cell is kept when its kept copy is finished, with its evaluations, and holds the
+    hand-offs that a cell still to run needs; a kept cell that lacks such a hand-off is
+    trained again.
+
+    Raises:
+        HandoffError: a kept hand-off that handoff.json lists is missing or damaged.
+    """
+    files = handoffs(study)
+    dependents: dict[str, list[str]] = {cell.name: [] for cell in study.cells}
+    for cell in study.cells:
+        for name in cell.needs:
+            dependents[name].append(cell.name)
+    steps = []
+    for seed in seeds:
+        action: dict[str, Step] = {}
+        for cell in reversed(study.cells):  # a cell's dependents are declared after it
+            kept = where.kept_dir(study, cell, seed)
+            missing = [e.file for e in cell.evaluations if not (kept / e.file).exists()]
+            waited_on = any(action[name].action == "train" for name in dependents[cell.name])
+            needs_files = tuple(f for f in files[cell.name] if waited_on or missing)
+            if (kept / "config.json").exists():
+                check_kept(study, cell, seed, kept)
+            if not _finished(kept):
+                step = Step(cell, seed, "train")
+            elif not handoff_present(kept, needs_files):
+                step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
+            elif missing:
+                step = Step(cell, seed, "evaluate", ", ".join(missing))
+            else:
+                step = Step(cell, seed, "kept")
+            action[cell.name] = step
+        steps += [action[cell.name] for cell in study.cells]
+    return steps
+
+
+class StudyChanged(ValueError):
+    """A kept cell's settings are not the study's for it: the study file changed since."""
+
+
+def check_kept(study: Study, cell: Cell, seed: int, kept: pathlib.Path) -> None:
+    """Raises StudyChanged when the kept run at `kept` is another run than the cell declares."""
+    from experiments.config import run_difference, to_dict
+
+    declared = to_dict(dataclasses.replace(cell.config, seed=seed))
+    why = run_difference(_config_of(kept), declared)
+    if why is not None:
+        raise StudyChanged(
+            f"study {study.name}: the kept {kept} is another run than cell {cell.name} declares "
+            f"({why}: kept / declared); rename the cell or move the kept folder away"
+        )
+
+
+def _config_of(folder: pathlib.Path) -> dict:
+    return json.loads((folder / "config.json").read_text())
+
+
+def _best_success(folder: pathlib.Path) -> float:
+    return max(r.get("eval/success_rate", -1.0) for r in io.read_metrics(folder))
+
+
+def source(study: Study, name: str, seed: int, where: Where, file: str) -> pathlib.Path:
+    """The folder a later cell reads cell `name`'s hand-off `file` from: its kept copy when that
+    holds it (so a run reads the same files on a fresh clone), else its finished run."""
+    cell = study.cell(name)
+    kept = where.kept_dir(study, cell, seed)
+    if _finished(kept) and handoff_present(kept, (file,)):
+        return kept
+    run = where.run_dir(study, cell, seed)
+    if _finished(run) and (run / file).exists():
+        return run
+    raise HandoffError(f"cell {name} seed {seed} has no {file} kept in {kept} nor in {run}")
+
+
+def cell_config(study: Study, cell: Cell, seed: int, where: Where):
+    """The cell's run config for `seed`, with the paths of what it starts from."""
+    config = dataclasses.replace(
+        cell.config, seed=seed, run_root=where.run_root / study.name, experiment=cell.name
+    )
+    if cell.policy_from:
+        folders = [source(study, name, seed, where, POLICY) for name in cell.policy_from]
+        best, value = None, -2.0
+        for folder in folders:  # the best by evaluation success on its own setting; ties: later
+            if (success := _best_success(folder)) >= value:
+                best, value = folder, success
+        config = dataclasses.replace(config, init_from=best)
+    if cell.cvae_from:
+        paths = tuple(str(source(study, n, seed, where, CVAE)) for n in cell.cvae_from)
+        cvae = dataclasses.replace(config.agent.cvae, init_from=paths)
+        config = dataclasses.replace(config, agent=dataclasses.replace(config.agent, cvae=cvae))
+    return config
+
+
+def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: pathlib.Path):
+    """Writes `evaluation` of the best policy in `folder` (a run or its kept copy) to `out`."""
+    from experiments.config import env_kwargs
+    from experiments.loop import evaluate_policy
+
+    saved = _config_of(folder)
+    options = env_kwargs({**saved, **dict(evaluation.task_settings)})
+    success, _ = evaluate_policy(
+        saved["task"],
+        folder / POLICY,
+        evaluation.episodes,
+        cell_seed + evaluation.seed_offset,
+        policy=evaluation.policy,
+        task_kwargs=options,
+    )
+    record = {"episodes": evaluation.episodes, "success_rate": success}
+    io.write_text_atomic(out / evaluation.file, json.dumps(record) + "\n")
+
+
+def keep_cell(
+    run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...], with_cvae: bool = False
+) -> None:
+    """Keeps a finished run and its hand-off `files` (the best policy trimmed to what
+    `--init-from` reads, and its CVAE where `with_cvae`: an evaluation of the CVAE alone),
+    listed with their SHA-256 in handoff.json."""
+    from agents import checkpoint
+
+    keep.keep_run(run, kept)
+    listed = {}
+    for name in files:
+        (kept / name).parent.mkdir(parents=True, exist_ok=True)
+        if name == POLICY:
+            payload = io.load_checkpoint(run / name)
+            state = payload["state"]
+            fields = _kept_fields(payload["config"], with_cvae)
+            pairs = [
+                (p, leaf)
+                for p, leaf in zip(state.paths, state.leaves)
+                if any(p == f".{f}" or p.startswith((f".{f}.", f".{f}[")) for f in fields)
+            ]
+            trimmed = checkpoint.SavedTree(tuple(p for p, _ in pairs), tuple(v for _, v in pairs))
+            small = {k: payload[k] for k in ("config", "epoch", "env_steps", "eval_success")}
+            checkpoint.save(kept / name, {**small, "state": trimmed}, kind="run", compress=True)
+        else:
+            shutil.copy2(run / name, kept / name)
+        listed[name] = _sha256(kept / name)
+    if listed:
+        io.write_text_atomic(kept / HANDOFF, json.dumps(listed, indent=2) + "\n")
+
+
+def _kept_fields(saved_config: dict, with_cvae: bool) -> tuple[str, ...]:
+    """The state fields a policy hand-off keeps: what `--init-from` copies and what acting
+    with the actor or the CVAE reads."""
+    from agents.ddpg_her.learning import POLICY_FIELDS as DDPG
+    from agents.sac_her.learning import POLICY_FIELDS as SAC
+
+    fields = SAC if saved_config.get("learner") == "sac" else DDPG
+    return (*fields, "cvae_state", "cvae_stats") if with_cvae else fields
+
+
+def run_step(study: Study, step: Step, where: Where, threads: int | None, *_results) -> str:
+    """One job of the grid: trains (or resumes) and keeps a cell, or evaluates a kept one."""
+    cell, seed = step.cell, step.seed
+    kept = where.kept_dir(study, cell, seed)
+    files = handoffs(study)[cell.name]
+    if step.action == "evaluate":
+        for evaluation in cell.evaluations:
+            if not (kept / evaluation.file).exists():
+                evaluate(seed, evaluation, kept, kept)
+        return str(kept)
+    config = cell_config(study, cell, seed, where)
+    if threads is not None:
+        config = dataclasses.replace(config, num_threads=threads)
+    run = config.run_dir
+    grid.train_run(config)
+    for evaluation in cell.evaluations:
+        if not (run / evaluation.file).exists():
+            evaluate(seed, evaluation, run, run)
+    keep_cell(run, kept, files, any(e.policy == "cvae" for e in cell.evaluations))
+    return str(kept)
+
+
+def run(study: Study, seeds: tuple[int, ...], where: Where, options: grid.RayOptions) -> dict:
+    """Runs every step that is not kept, each after the steps of the cells it needs."""
+    import functools
+
+    steps = plan(study, seeds, where)
+    todo = {step.key for step in steps if step.action != "kept"}
+    threads = options.cpus_per_run if options.ray_enabled else None
+    jobs = []
+    for step in steps:
+        if step.key not in todo:
+            continue
+        after = tuple(
+            f"{name}/seed_{step.seed}"
+            for name in step.cell.needs
+            if f"{name}/seed_{step.seed}" in todo
+        )
+        job = functools.partial(run_step, study, step, where, threads)
+        jobs.append(grid.Job(step.key, job, after, short=step.action == "evaluate"))
+    return grid.run_jobs(jobs, options)
+
+
+def plan_text(study: Study, steps: list[Step]) -> str:
+    lines = [f"{study.name}: {study.question}"]
+    waiting = 0
+    train = {s.key for s in steps if s.action == "train"}
+    for step in steps:
+        if step.action == "kept":
+            continue
+        blocked = [
+            f"{n}/seed_{step.seed}" for n in step.cell.needs if f"{n}/seed_{step.seed}" in train
+        ]
+        if step.action == "train" and blocked:
+            waiting += 1
+            lines.append(f"  wait   {step.key} (after {', '.join(blocked)})")
+        else:
+            why = f" ({step.why})" if step.why else ""
+            lines.append(f"  {step.action:<6} {step.key}{why}")
+    kept = sum(step.action != "train" for step in steps)
+    to_train = len(train) - waiting
+    lines.append(f"to train: {to_train}, kept: {kept}, waiting: {waiting}")
+    return "\n".join(lines)
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class StudyConfig(grid.RayOptions):
+    """Which study and what to do with it."""
+
+    name: tyro.conf.Positional[str | None] = None
+    """The study (`--list` names them)."""
+    list: bool = False
+    """Print one line per study (its name, then what it asks) and exit."""
+    seeds: tuple[int, ...] | None = None
+    """Seeds (default: the study's own)."""
+    plan: bool = False
+    """Print what would train, what is kept and what waits for what; train nothing."""
+    report_only: bool = False
+    """Train nothing: rebuild the study's report from its kept files."""
+    run_root: pathlib.Path = RUNS
+    """Where the runs train (`<run-root>/<study>/...`)."""
+    results: pathlib.Path = RESULTS
+    """Where finished cells are kept (`<results>/<study>/...`)."""
+    docs: pathlib.Path = pathlib.Path("docs/results")
+    """Where the report is written (`<docs>/<study>.md`)."""
+
+
+def main(config: StudyConfig) -> str:
+    from experiments import studies, study_report
+
+    if config.list:
+        text = "\n".join(f"{name}: {studies.get(name).question}" for name in studies.names())
+        print(text)
+        return text
+    if config.name is None:
+        raise ValueError("name a study (python -m experiments.study --list names them)")
+    study = studies.get(config.name)
+    seeds = study.seeds if config.seeds is None else tuple(config.seeds)
+    where = Where(config.run_root, config.results)
+    if config.plan:
+        text = plan_text(study, plan(study, seeds, where))
+        print(text)
+        return text
+    if not config.report_only:
+        start = time.perf_counter()
+        run(study, seeds, where, config)
+        print(f"{study.name}: every cell kept ({time.perf_counter() - start:.0f} s)")
+    return study_report.write(study, where, config.docs)
+
+
+if __name__ == "__main__":
+    cli.run(main, StudyConfig)

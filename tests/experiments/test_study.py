@@ -1,0 +1,264 @@
+"""The study engine on a toy study of tiny cells with two chains (a policy hand-off and a CVAE
+hand-off): it runs end to end, keeps what later cells need, resumes from the kept hand-offs with
+an empty runs/, refuses damaged hand-offs, and its report's intervals shrink with seeds."""
+
+import dataclasses
+import json
+import pathlib
+import shutil
+
+import numpy as np
+import pytest
+
+from agents.cvae.config import CVAEConfig
+from experiments import grid, io, keep, study, study_report
+from experiments.studies import Cell, Comparison, Evaluation, Study
+from tests.helpers import TINY_AGENT, tiny_config
+
+GUIDED = dataclasses.replace(
+    TINY_AGENT, cvae=CVAEConfig(enabled=True, hidden_sizes=(8,), kl_weight=0.05, kl_samples=2)
+)
+
+
+def _toy() -> Study:
+    base = dataclasses.replace(tiny_config(pathlib.Path("unused")), epochs=2)
+    guided = dataclasses.replace(base, agent=GUIDED)
+    evaluation = Evaluation(file="standard_eval.json", episodes=2)
+    return Study(
+        name="toy",
+        question="a toy study of four tiny cells",
+        seeds=(0,),
+        cells=(
+            Cell(name="scratch/0", config=base, condition="scratch", stratum="0"),
+            Cell(name="cvae/0", config=guided, condition="cvae", stratum="0"),
+            Cell(
+                name="policy/1",
+                config=base,
+                policy_from=("scratch/0",),
+                condition="policy",
+                stratum="1",
+                evaluations=(evaluation,),
+            ),
+            Cell(
+                name="cvae/1",
+                config=guided,
+                cvae_from=("cvae/0",),
+                condition="cvae",
+                stratum="1",
+            ),
+        ),
+        comparisons=(Comparison(condition="cvae", baseline="scratch"),),
+    )
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory):
+    """The toy study run once, sequentially, with what it kept."""
+    root = tmp_path_factory.mktemp("toy")
+    where = study.Where(root / "runs", root / "results")
+    toy = _toy()
+    study.run(toy, (0,), where, grid.RayOptions())
+    return toy, where
+
+
+def _kept(where: study.Where, toy: Study, name: str) -> pathlib.Path:
+    return where.kept_dir(toy, toy.cell(name), 0)
+
+
+def test_a_study_runs_end_to_end_and_keeps_only_the_hand_offs_it_needs(finished):
+    toy, where = finished
+    for cell in toy.cells:
+        kept = _kept(where, toy, cell.name)
+        assert keep.unfinished(kept) is None and (kept / "config.json").exists()
+    # scratch/0 hands its policy to policy/1, cvae/0 its CVAE to cvae/1; policy/1 is evaluated.
+    assert set(json.loads((_kept(where, toy, "scratch/0") / study.HANDOFF).read_text())) == {
+        study.POLICY
+    }
+    assert set(json.loads((_kept(where, toy, "cvae/0") / study.HANDOFF).read_text())) == {
+        study.CVAE
+    }
+    assert not (_kept(where, toy, "cvae/1") / "checkpoints").exists()
+    assert (
+        json.loads((_kept(where, toy, "policy/1") / "standard_eval.json").read_text())["episodes"]
+        == 2
+    )
+    # The trimmed policy holds the policy's fields only, and is small.
+    payload = io.load_checkpoint(_kept(where, toy, "scratch/0") / study.POLICY)
+    fields = {path.split(".")[1].split("[")[0] for path in payload["state"].paths}
+    assert fields == {
+        "actor_params",
+        "critic_params",
+        "target_actor_params",
+        "target_critic_params",
+        "observation_stats",
+        "goal_stats",
+    }
+    run_best = where.run_dir(toy, toy.cell("scratch/0"), 0) / study.POLICY
+    assert (_kept(where, toy, "scratch/0") / study.POLICY).stat().st_size < run_best.stat().st_size
+    text = study.plan_text(toy, study.plan(toy, (0,), where))
+    assert text.splitlines()[-1] == "to train: 0, kept: 4, waiting: 0"
+
+
+def test_a_fresh_clone_resumes_from_the_kept_hand_offs_and_trains_only_what_is_missing(
+    finished, tmp_path
+):
+    toy, where = finished
+    clone = study.Where(tmp_path / "runs", tmp_path / "results")
+    shutil.copytree(where.results, clone.results)
+    before = io.read_metrics(_kept(clone, toy, "cvae/1"))
+    shutil.rmtree(_kept(clone, toy, "cvae/1"))
+    shutil.rmtree(_kept(clone, toy, "policy/1"))
+    steps = study.plan(toy, (0,), clone)
+    assert [s.key for s in steps if s.action == "train"] == ["policy/1/seed_0", "cvae/1/seed_0"]
+    assert study.plan_text(toy, steps).splitlines()[-1] == "to train: 2, kept: 2, waiting: 0"
+    study.run(toy, (0,), clone, grid.RayOptions())
+    # Only the missing cells trained, each from the kept hand-off of the cell it needs.
+    assert sorted(p.parent.name for p in (clone.run_root / "toy" / "fetch_reach").glob("*/*")) == [
+        "cvae",
+        "policy",
+    ]
+    config = json.loads((_kept(clone, toy, "cvae/1") / "config.json").read_text())
+    assert config["agent"]["cvae"]["init_from"] == [str(_kept(clone, toy, "cvae/0"))]
+    config = json.loads((_kept(clone, toy, "policy/1") / "config.json").read_text())
+    assert config["init_from"] == str(_kept(clone, toy, "scratch/0"))
+    # Deterministic: the retrained cell reproduces the curve kept before.
+    assert keep.differs(before, io.read_metrics(_kept(clone, toy, "cvae/1"))) is None
+    assert study.plan_text(toy, study.plan(toy, (0,), clone)).endswith(
+        "to train: 0, kept: 4, waiting: 0"
+    )
+
+
+@pytest.mark.parametrize("damage", ["missing", "corrupt"])
+def test_a_missing_or_damaged_kept_hand_off_is_one_error_naming_it(finished, tmp_path, damage):
+    toy, where = finished
+    clone = study.Where(tmp_path / "runs", tmp_path / "results")
+    shutil.copytree(where.results, clone.results)
+    shutil.rmtree(_kept(clone, toy, "cvae/1"))
+    cvae = _kept(clone, toy, "cvae/0") / study.CVAE
+    if damage == "missing":
+        cvae.unlink()
+    else:
+        cvae.write_bytes(cvae.read_bytes()[:-10] + bytes(10))
+    snapshot = {p: p.read_bytes() for p in clone.results.rglob("*") if p.is_file()}
+    with pytest.raises(
+        study.HandoffError, match=f"{cvae}.*is {damage if damage == 'missing' else 'damaged'}"
+    ):
+        study.run(toy, (0,), clone, grid.RayOptions())
+    assert {p: p.read_bytes() for p in clone.results.rglob("*") if p.is_file()} == snapshot
+    assert not clone.run_root.exists()
+
+
+def test_a_kept_cell_of_other_settings_is_named(finished, tmp_path):
+    toy, where = finished
+    clone = study.Where(tmp_path / "runs", tmp_path / "results")
+    shutil.copytree(where.results, clone.results)
+    changed = dataclasses.replace(
+        toy,
+        cells=tuple(
+            dataclasses.replace(c, config=dataclasses.replace(c.config, eval_episodes=3))
+            if c.name == "scratch/0"
+            else c
+            for c in toy.cells
+        ),
+    )
+    with pytest.raises(study.StudyChanged, match="scratch/0.*eval_episodes 2 / 3"):
+        study.plan(changed, (0,), clone)
+
+
+def test_the_study_runs_on_ray_to_the_same_kept_files(finished, tmp_path):
+    pytest.importorskip("ray")
+    toy, where = finished
+    on_ray = study.Where(tmp_path / "runs", tmp_path / "results")
+    study.run(toy, (0,), on_ray, grid.RayOptions(ray=True, cpus_per_run=1))
+    for cell in toy.cells:
+        a = io.read_metrics(_kept(where, toy, cell.name))
+        b = io.read_metrics(_kept(on_ray, toy, cell.name))
+        assert keep.differs(a, b) is None, cell.name
+
+
+def test_the_entry_point_lists_and_plans_the_registered_studies(capsys):
+    from experiments import studies
+
+    text = study.main(study.StudyConfig(list=True))
+    lines = text.splitlines()
+    assert [line.split(":")[0] for line in lines] == list(studies.names())
+    assert "goal_transfer_fetch_pick_and_place" in studies.names()
+    with pytest.raises(ValueError, match="did you mean 'goal_transfer_fetch_reach'"):
+        study.main(study.StudyConfig(name="goal_transfer_fetch_rech", plan=True))
+
+
+# --- the report's intervals ------------------------------------------------------------------
+
+
+def _synthetic(root: pathlib.Path, seeds: int, difference: float) -> tuple[Study, study.Where]:
+    """Kept runs of two conditions on three strata whose mean success differs by `difference`
+    plus seeded noise (no training)."""
+    base = tiny_config(pathlib.Path("unused"))
+    cells = tuple(
+        Cell(name=f"{c}/{s}", config=base, condition=c, stratum=str(s))
+        for c in ("x", "y")
+        for s in range(3)
+    )
+    synthetic = Study(
+        name="synthetic",
+        question="a known difference",
+        cells=cells,
+        comparisons=(Comparison(condition="x", baseline="y"),),
+    )
+    where = study.Where(root / "runs", root / "results")
+    generator = np.random.default_rng(0)
+    for cell in cells:
+        for seed in range(seeds):
+            folder = where.kept_dir(synthetic, cell, seed)
+            folder.mkdir(parents=True)
+            config = {**json.loads(json.dumps(_plain(base))), "seed": seed}
+            (folder / "config.json").write_text(json.dumps(config))
+            level = 0.4 + (difference if cell.condition == "x" else 0.0)
+            values = np.clip(level + 0.15 * generator.standard_normal(base.epochs), 0, 1)
+            records = [
+                {"epoch": i, "env_steps": 100 * (i + 1), "wall_clock": 1.0, "eval/success_rate": v}
+                for i, v in enumerate(values.tolist())
+            ]
+            (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    return synthetic, where
+
+
+def _plain(config):
+    from experiments.config import to_dict
+
+    return to_dict(config)
+
+
+def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(
+    tmp_path, monkeypatch
+):
+    monkeypatch.setattr(study_report, "REPS", 1000)
+    widths = []
+    for seeds in (3, 30):
+        synthetic, where = _synthetic(tmp_path / str(seeds), seeds, difference=0.2)
+        kept = study_report.collect(synthetic, where)
+        row = study_report.compare(synthetic, synthetic.comparisons[0], kept)
+        estimate, low, high = row["mean"]
+        widths.append(high - low)
+        assert low <= estimate <= high
+    assert widths[1] < 0.75 * widths[0]
+    assert low > 0.1 and study_report.verdict(low, high) == "higher"
+    synthetic, where = _synthetic(tmp_path / "none", 30, difference=0.0)
+    row = study_report.compare(
+        synthetic, synthetic.comparisons[0], study_report.collect(synthetic, where)
+    )
+    assert study_report.verdict(*row["mean"][1:]) == "no difference"
+
+
+def test_a_report_rebuild_is_byte_identical_and_keeps_the_discussion(tmp_path, monkeypatch):
+    monkeypatch.setattr(study_report, "REPS", 1000)
+    synthetic, where = _synthetic(tmp_path, 3, difference=0.2)
+    docs = tmp_path / "docs"
+    first = study_report.write(synthetic, where, docs)
+    page = docs / "synthetic.md"
+    page.write_text(page.read_text().replace("(none yet)", "Our reading: x is better."))
+    image = (docs / "synthetic" / "curves.png").read_bytes()
+    second = study_report.write(synthetic, where, docs)
+    assert "Our reading: x is better." in second
+    assert second == first.replace("(none yet)", "Our reading: x is better.")
+    assert (docs / "synthetic" / "curves.png").read_bytes() == image

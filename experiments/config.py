@@ -73,7 +73,7 @@ class TrainConfig:
     goal_setting: str | None = None
     """A named goal setting of fetch_reach, fetch_push or fetch_pick_and_place (the four
     quadrants far_left, far_right, near_left, near_right, and raised or centre; `python -m
-    experiments.goal_transfer --list` lists them); excludes --goal-offset / --goal-range."""
+    experiments.goal_settings TASK` lists them); excludes --goal-offset / --goal-range."""
     max_env_steps: int | None = None
     """Stop after the epoch in which this many training environment steps are reached."""
     max_minutes: float | None = None

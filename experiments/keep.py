@@ -1,5 +1,6 @@
 """Copies the small files of runs into the kept results, so a clone regenerates every table and
-figure: `python -m experiments.keep runs/fetch_reach/goal_transfer`.
+figure: `python -m experiments.keep runs/fetch_push/cvae_kl`. The studies of
+`experiments/studies/` keep their cells themselves (`keep_run`).
 
 For every run directory below the given paths (a folder holding `metrics.jsonl`), its
 `metrics.jsonl`, `config.json` and evaluation JSONs are copied to the same path below

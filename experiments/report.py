@@ -1,9 +1,8 @@
 """Rebuilds a study's tables and figures from kept results alone:
-`python -m experiments.report experiments/results/fetch_reach/goal_transfer`.
+`python -m experiments.report experiments/results/hand_reach`.
 
-A `.../<task>/goal_transfer` folder gets the goal transfer study's report
-(`experiments.goal_transfer.report`: Markdown and CSV tables, a figure per condition, steps to
-success); a `.../<target>/task_transfer/from_<source>` folder the cross-task study's
+The studies of `experiments/studies/` have their own reports (`python -m experiments.study NAME
+--report-only`); a `.../<target>/task_transfer/from_<source>` folder gets the cross-task study's
 (`experiments.task_transfer.report`); a `.../<task>/recipe` folder the recipe frontier
 (`experiments.recipe_sweep`, its target the last threshold); any other folder of experiments
 (`<task>/<experiment>/seed_<n>/metrics.jsonl`, the CVAE studies) gets one table row and one
@@ -25,7 +24,8 @@ class ReportConfig:
     """Which study to rebuild."""
 
     path: tyro.conf.Positional[pathlib.Path]
-    """A study folder: `<root>/<task>/goal_transfer`, or a task folder of experiments."""
+    """A study folder: `<root>/<target>/task_transfer/from_<source>`, `<root>/<task>/recipe`,
+    or a task folder of experiments."""
     thresholds: tuple[float, ...] = (0.5, 0.9)
     """Success levels to time (folders of experiments; goal transfer uses its own)."""
     max_steps: int | None = None
@@ -36,19 +36,6 @@ def main(config: ReportConfig) -> str:
     path = config.path
     if not path.is_dir():
         raise FileNotFoundError(f"{path} is not a folder")
-    if path.name == "goal_transfer":
-        from experiments import goal_transfer
-
-        settings, conditions = goal_transfer.discover(path)
-        study = goal_transfer.GoalTransferConfig(
-            task=path.parent.name,
-            settings=settings,
-            conditions=conditions,
-            run_root=path.parent.parent,
-            report_only=True,
-            video=False,
-        )
-        return goal_transfer.report(study)
     if path.name.startswith("from_") and path.parent.name.startswith("task_transfer"):
         from experiments import task_transfer
 

@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from experiments import cli, cvae_study, goal_transfer, presets, recipe_sweep, task_transfer
+from experiments import cli, cvae_study, presets, recipe_sweep, studies, task_transfer
 from experiments import train as train_module
 from experiments.config import TrainConfig
 
@@ -51,18 +51,16 @@ def test_the_studies_take_presets_and_their_defaults_are_one():
     assert (config.batch_size, config.num_envs) == (8, presets.get("published").num_envs)
     run = cvae_study.variant_config(config, "vanilla", 0)
     assert (run.agent.batch_size, run.agent.n_batches) == (8, 40)
-    transfer = cli.run(lambda c: c, goal_transfer.GoalTransferConfig, ["--preset", "published"])
-    schedule = dataclasses.replace(transfer, task="fetch_push").schedule()
-    assert (schedule["num_envs"], schedule["n_batches"]) == (38, 40)
-    assert schedule["hidden_sizes"] == (256, 256, 256)
     # The cross-task study's defaults, and the multi-goal study's on the object tasks, are fast.
     cross = task_transfer.TaskTransferConfig()
     assert cross.preset == "fast" and presets.apply(cross, "fast") == cross
     fast = presets.get("fast")
-    schedule = goal_transfer.GoalTransferConfig(task="fetch_push").schedule()
-    assert {k: schedule[k] for k in ("num_envs", "batch_size", "n_batches", "hidden_sizes")} == {
-        k: getattr(fast, k) for k in ("num_envs", "batch_size", "n_batches", "hidden_sizes")
-    }
+    for name in ("goal_transfer_fetch_push", "goal_transfer_fetch_pick_and_place"):
+        run = studies.get(name).cells[0].config
+        schedule = {"num_envs": run.num_envs, **dataclasses.asdict(run.agent)}
+        assert {
+            k: schedule[k] for k in ("num_envs", "batch_size", "n_batches", "hidden_sizes")
+        } == {k: getattr(fast, k) for k in ("num_envs", "batch_size", "n_batches", "hidden_sizes")}
 
 
 def test_unknown_preset_is_one_clear_line(capsys):

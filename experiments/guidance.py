@@ -1,5 +1,5 @@
 """The CVAE guidance of the transfer studies' guided conditions, one set of options that
-the goal-transfer studies (`experiments/studies/`) and `experiments.task_transfer` share.
+the goal- and task-transfer studies (`experiments/studies/`) share.
 
 The default is what the single-setting studies measured best (README, "The KL's floor"): the KL
 term (alpha 0.05, moment estimate of 8 samples) with the moment-matched CVAE std floored at

@@ -2,8 +2,7 @@
 `python -m experiments.report experiments/results/hand_reach`.
 
 The studies of `experiments/studies/` have their own reports (`python -m experiments.study NAME
---report-only`); a `.../<target>/task_transfer/from_<source>` folder gets the cross-task study's
-(`experiments.task_transfer.report`); a `.../<task>/recipe` folder the recipe frontier
+--report-only`); a `.../<task>/recipe` folder gets the recipe frontier
 (`experiments.recipe_sweep`, its target the last threshold); any other folder of experiments
 (`<task>/<experiment>/seed_<n>/metrics.jsonl`, the CVAE studies) gets one table row and one
 curve per experiment (`report.md`, `report.csv`, `report.png`). Only `metrics.jsonl` and
@@ -24,8 +23,7 @@ class ReportConfig:
     """Which study to rebuild."""
 
     path: tyro.conf.Positional[pathlib.Path]
-    """A study folder: `<root>/<target>/task_transfer/from_<source>`, `<root>/<task>/recipe`,
-    or a task folder of experiments."""
+    """A study folder: `<root>/<task>/recipe`, or a task folder of experiments."""
     thresholds: tuple[float, ...] = (0.5, 0.9)
     """Success levels to time (folders of experiments; goal transfer uses its own)."""
     max_steps: int | None = None
@@ -36,24 +34,6 @@ def main(config: ReportConfig) -> str:
     path = config.path
     if not path.is_dir():
         raise FileNotFoundError(f"{path} is not a folder")
-    if path.name.startswith("from_") and path.parent.name.startswith("task_transfer"):
-        from experiments import task_transfer
-
-        learner = path.parent.name.removeprefix("task_transfer").removeprefix("_") or "ddpg"
-        present = tuple(
-            c for c in task_transfer.CONDITIONS if any((path / c).glob("seed_*/metrics.jsonl"))
-        )
-        study = task_transfer.TaskTransferConfig(
-            **task_transfer.parse_name(path.name),
-            target=path.parent.parent.name,
-            learner=learner,
-            conditions=present,
-            thresholds=tuple(config.thresholds[:2]),
-            run_root=path.parent.parent.parent,
-            report_only=True,
-            video=False,
-        )
-        return task_transfer.report(study)
     if path.name == "recipe":
         from experiments import recipe_sweep
 

@@ -124,7 +124,34 @@ class Step:
 
     @property
     def key(self) -> str:
-        return f"{self.cell.name}/seed_{self.seed}"
+        return key(self.cell.name, self.seed)
+
+
+def key(name: str, seed: int) -> str:
+    return f"{name}/seed_{seed}"
+
+
+def needed(step_cell: Cell, seed: int) -> list[str]:
+    """The keys of the (cell, seed) steps that a cell's run of `seed` needs."""
+    return [key(name, step_cell.need_seed(seed)) for name in step_cell.needs]
+
+
+def pairs(study: Study, seeds: tuple[int, ...]) -> list[tuple[Cell, int]]:
+    """The (cell, seed) runs of `seeds`, and the runs of other seeds they need (a shared
+    source run), cell by cell in the study's order (so each after the runs it needs)."""
+    wanted = {
+        key(cell.name, seed)
+        for cell in study.cells
+        for seed in seeds
+        if cell.seeds is None or seed in cell.seeds
+    }
+    for cell in reversed(study.cells):  # the runs they need, transitively
+        for seed in {int(k.rsplit("_", 1)[1]) for k in wanted if k.startswith(f"{cell.name}/")}:
+            wanted.update(needed(cell, seed))
+    every = sorted({int(k.rsplit("_", 1)[1]) for k in wanted})
+    return [
+        (cell, seed) for cell in study.cells for seed in every if key(cell.name, seed) in wanted
+    ]
 
 
 def plan(study: Study, seeds: tuple[int, ...], where: Where) -> list[Step]:
@@ -136,33 +163,32 @@ def plan(study: Study, seeds: tuple[int, ...], where: Where) -> list[Step]:
 
     Raises:
         HandoffError: a kept hand-off that handoff.json lists is missing or damaged.
+        StudyChanged: a kept run is another run than its cell declares.
     """
     files = handoffs(study)
-    dependents: dict[str, list[str]] = {cell.name: [] for cell in study.cells}
-    for cell in study.cells:
-        for name in cell.needs:
-            dependents[name].append(cell.name)
-    steps = []
-    for seed in seeds:
-        action: dict[str, Step] = {}
-        for cell in reversed(study.cells):  # a cell's dependents are declared after it
-            kept = where.kept_dir(study, cell, seed)
-            missing = [e.file for e in cell.evaluations if not (kept / e.file).exists()]
-            waited_on = any(action[name].action == "train" for name in dependents[cell.name])
-            needs_files = tuple(f for f in files[cell.name] if waited_on or missing)
-            if (kept / "config.json").exists():
-                check_kept(study, cell, seed, kept)
-            if not _finished(kept):
-                step = Step(cell, seed, "train")
-            elif not handoff_present(kept, needs_files):
-                step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
-            elif missing:
-                step = Step(cell, seed, "evaluate", ", ".join(missing))
-            else:
-                step = Step(cell, seed, "kept")
-            action[cell.name] = step
-        steps += [action[cell.name] for cell in study.cells]
-    return steps
+    runs = pairs(study, seeds)
+    dependents: dict[str, list[str]] = {key(cell.name, seed): [] for cell, seed in runs}
+    for cell, seed in runs:
+        for name in needed(cell, seed):
+            dependents[name].append(key(cell.name, seed))
+    action: dict[str, Step] = {}
+    for cell, seed in reversed(runs):  # a run's dependents come after it
+        kept = where.kept_dir(study, cell, seed)
+        missing = [e.file for e in cell.evaluations if not (kept / e.file).exists()]
+        waited_on = any(action[k].action == "train" for k in dependents[key(cell.name, seed)])
+        needs_files = tuple(f for f in files[cell.name] if waited_on or missing)
+        if (kept / "config.json").exists():
+            check_kept(study, cell, seed, kept)
+        if not _finished(kept):
+            step = Step(cell, seed, "train")
+        elif not handoff_present(kept, needs_files):
+            step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
+        elif missing:
+            step = Step(cell, seed, "evaluate", ", ".join(missing))
+        else:
+            step = Step(cell, seed, "kept")
+        action[key(cell.name, seed)] = step
+    return [action[key(cell.name, seed)] for cell, seed in runs]
 
 
 class StudyChanged(ValueError):
@@ -208,15 +234,16 @@ def cell_config(study: Study, cell: Cell, seed: int, where: Where):
     config = dataclasses.replace(
         cell.config, seed=seed, run_root=where.run_root / study.name, experiment=cell.name
     )
+    need = cell.need_seed(seed)
     if cell.policy_from:
-        folders = [source(study, name, seed, where, POLICY) for name in cell.policy_from]
+        folders = [source(study, name, need, where, POLICY) for name in cell.policy_from]
         best, value = None, -2.0
         for folder in folders:  # the best by evaluation success on its own setting; ties: later
             if (success := _best_success(folder)) >= value:
                 best, value = folder, success
         config = dataclasses.replace(config, init_from=best)
     if cell.cvae_from:
-        paths = tuple(str(source(study, n, seed, where, CVAE)) for n in cell.cvae_from)
+        paths = tuple(str(source(study, n, need, where, CVAE)) for n in cell.cvae_from)
         cvae = dataclasses.replace(config.agent.cvae, init_from=paths)
         config = dataclasses.replace(config, agent=dataclasses.replace(config.agent, cvae=cvae))
     return config
@@ -315,11 +342,7 @@ def run(study: Study, seeds: tuple[int, ...], where: Where, options: grid.RayOpt
     for step in steps:
         if step.key not in todo:
             continue
-        after = tuple(
-            f"{name}/seed_{step.seed}"
-            for name in step.cell.needs
-            if f"{name}/seed_{step.seed}" in todo
-        )
+        after = tuple(k for k in needed(step.cell, step.seed) if k in todo)
         job = functools.partial(run_step, study, step, where, threads)
         jobs.append(grid.Job(step.key, job, after, short=step.action == "evaluate"))
     return grid.run_jobs(jobs, options)
@@ -332,9 +355,7 @@ def plan_text(study: Study, steps: list[Step]) -> str:
     for step in steps:
         if step.action == "kept":
             continue
-        blocked = [
-            f"{n}/seed_{step.seed}" for n in step.cell.needs if f"{n}/seed_{step.seed}" in train
-        ]
+        blocked = [k for k in needed(step.cell, step.seed) if k in train]
         if step.action == "train" and blocked:
             waiting += 1
             lines.append(f"  wait   {step.key} (after {', '.join(blocked)})")

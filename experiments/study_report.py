@@ -255,6 +255,7 @@ def figure(study: Study, kept, path: pathlib.Path) -> pathlib.Path:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    import matplotlib.ticker
 
     strata = [s for s in study.strata if any((c, s) in kept for c in study.conditions)]
     width = max((len(runs) for runs in kept.values()), default=0)
@@ -281,6 +282,9 @@ def figure(study: Study, kept, path: pathlib.Path) -> pathlib.Path:
         ax.set_title(stratum, fontsize=9)
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("env steps", fontsize=8)
+        ax.xaxis.set_major_formatter(
+            matplotlib.ticker.FuncFormatter(lambda v, _: summarize._steps(v) if v else "0")
+        )
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(strata) :]:
         ax.axis("off")

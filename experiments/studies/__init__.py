@@ -52,6 +52,9 @@ class Cell:
         stratum: the setting it is an arm on (a panel of the report; comparisons pair cells of
             one stratum and seed).
         evaluations: evaluations of its best policy once it has finished.
+        seeds: the seeds it runs (None: the study's); a source run shared by every seed of
+            the cells that need it runs one.
+        needs_seed: the seed of the cells it needs (None: its own seed).
     """
 
     name: str
@@ -61,10 +64,16 @@ class Cell:
     condition: str = ""
     stratum: str = ""
     evaluations: tuple[Evaluation, ...] = ()
+    seeds: tuple[int, ...] | None = None
+    needs_seed: int | None = None
 
     @property
     def needs(self) -> tuple[str, ...]:
         return tuple(dict.fromkeys((*self.policy_from, *self.cvae_from)))
+
+    def need_seed(self, seed: int) -> int:
+        """The seed of the cells that this cell's run of `seed` needs."""
+        return seed if self.needs_seed is None else self.needs_seed
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

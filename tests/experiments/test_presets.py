@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from experiments import cli, cvae_study, presets, recipe_sweep, studies, task_transfer
+from experiments import cli, cvae_study, presets, recipe_sweep, studies
 from experiments import train as train_module
 from experiments.config import TrainConfig
 
@@ -51,9 +51,7 @@ def test_the_studies_take_presets_and_their_defaults_are_one():
     assert (config.batch_size, config.num_envs) == (8, presets.get("published").num_envs)
     run = cvae_study.variant_config(config, "vanilla", 0)
     assert (run.agent.batch_size, run.agent.n_batches) == (8, 40)
-    # The cross-task study's defaults, and the multi-goal study's on the object tasks, are fast.
-    cross = task_transfer.TaskTransferConfig()
-    assert cross.preset == "fast" and presets.apply(cross, "fast") == cross
+    # The multi-goal studies of the object tasks run the fast recipe's learner.
     fast = presets.get("fast")
     for name in ("goal_transfer_fetch_push", "goal_transfer_fetch_pick_and_place"):
         run = studies.get(name).cells[0].config

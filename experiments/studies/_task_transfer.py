@@ -1,0 +1,94 @@
+"""What the task-transfer studies share: a source task learnt first, then a similar target task
+learnt under four conditions, as cells of a `Study`.
+
+The source is learnt by vanilla HER with a CVAE beside it that learns from the actions that
+reached their goal and guides nothing. The target: (a) `scratch`, random initialisation,
+vanilla HER; (b) `policy`, starting from the source's best policy (networks and normaliser);
+(c) `cvae`, random initialisation, guided by the source's CVAE, which keeps learning on the
+target; (d) `both`. Tasks of other sizes are carried through their feature map
+(`tasks.common.features`). Further source tasks (`also_from`) add (c′) `cvae_fused`: (c) with
+the CVAEs of every source fused into one prior (`agent.cvae.fusion`).
+"""
+
+import dataclasses
+
+from agents.cvae.config import CVAEConfig
+from experiments.config import TrainConfig
+from experiments.studies import Cell, Comparison, Study
+
+LABELS = (
+    ("source", "source"),
+    ("scratch", "(a) scratch"),
+    ("policy", "(b) source policy"),
+    ("cvae", "(c) source CVAE"),
+    ("both", "(d) both"),
+    ("cvae_fused", "(c') fused CVAEs"),
+)
+
+
+def task_transfer_study(
+    *,
+    name: str,
+    question: str,
+    source: TrainConfig,
+    target: TrainConfig,
+    guidance: CVAEConfig,
+    thresholds: tuple[float, ...],
+    shared_source_seed: int | None = None,
+    also_from: tuple[TrainConfig, ...] = (),
+) -> Study:
+    """The source cell(s) and the target's conditions.
+
+    Args:
+        source: the source run (its CVAE on, guiding nothing).
+        target: the target's run of (a); the others add the policy or the guided CVAE.
+        guidance: the CVAE of (c), (d) and (c′) (`enabled` and `init_from` are set here).
+        shared_source_seed: one source run of this seed for every seed of the target;
+            None: a source run per seed.
+        also_from: source runs of further tasks whose CVAEs are fused into (c′).
+    """
+    seeds = None if shared_source_seed is None else (shared_source_seed,)
+    common = dict(condition="source", seeds=seeds)
+    cells = [Cell(name="source", config=source, stratum=source.task, **common)]
+    for index, further in enumerate(also_from):
+        cells.append(
+            Cell(name=f"source_{index + 1}", config=further, stratum=further.task, **common)
+        )
+    guided = dataclasses.replace(
+        target,
+        agent=dataclasses.replace(target.agent, cvae=dataclasses.replace(guidance, enabled=True)),
+    )
+    arm = dict(stratum=target.task, needs_seed=shared_source_seed)
+    cells += [
+        Cell(name="scratch", config=target, condition="scratch", stratum=target.task),
+        Cell(name="policy", config=target, policy_from=("source",), condition="policy", **arm),
+        Cell(name="cvae", config=guided, cvae_from=("source",), condition="cvae", **arm),
+        Cell(
+            name="both",
+            config=guided,
+            policy_from=("source",),
+            cvae_from=("source",),
+            condition="both",
+            **arm,
+        ),
+    ]
+    comparisons = [
+        Comparison(condition=c, baseline="scratch") for c in ("policy", "cvae", "both")
+    ] + [Comparison(condition="both", baseline="policy")]
+    if also_from:
+        names = ("source", *(f"source_{i + 1}" for i in range(len(also_from))))
+        cells.append(
+            Cell(name="cvae_fused", config=guided, cvae_from=names, condition="cvae_fused", **arm)
+        )
+        comparisons += [
+            Comparison(condition="cvae_fused", baseline="scratch"),
+            Comparison(condition="cvae_fused", baseline="cvae"),
+        ]
+    return Study(
+        name=name,
+        question=question,
+        cells=tuple(cells),
+        thresholds=thresholds,
+        comparisons=tuple(comparisons),
+        labels=LABELS,
+    )

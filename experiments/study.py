@@ -48,10 +48,12 @@ class Where:
     results: pathlib.Path = RESULTS
 
     def run_dir(self, study: Study, cell: Cell, seed: int) -> pathlib.Path:
-        return self.run_root / study.name / cell.config.task / cell.name / f"seed_{seed}"
+        owner = cell.study or study.name
+        return self.run_root / owner / cell.config.task / cell.name / f"seed_{seed}"
 
     def kept_dir(self, study: Study, cell: Cell, seed: int) -> pathlib.Path:
-        return self.results / study.name / cell.config.task / cell.name / f"seed_{seed}"
+        owner = cell.study or study.name
+        return self.results / owner / cell.config.task / cell.name / f"seed_{seed}"
 
 
 def handoffs(study: Study) -> dict[str, tuple[str, ...]]:
@@ -115,7 +117,8 @@ def _finished(folder: pathlib.Path) -> bool:
 @dataclasses.dataclass(frozen=True)
 class Step:
     """What a study does for one cell and seed: "train" (train or resume, then keep),
-    "evaluate" (a kept cell's missing evaluation, from its kept policy) or "kept"."""
+    "evaluate" (a kept cell's missing evaluation, from its kept policy), "kept", or
+    "borrowed" (another study's cell, not kept yet: that study trains it)."""
 
     cell: Cell
     seed: int
@@ -177,9 +180,13 @@ def plan(study: Study, seeds: tuple[int, ...], where: Where) -> list[Step]:
         missing = [e.file for e in cell.evaluations if not (kept / e.file).exists()]
         waited_on = any(action[k].action == "train" for k in dependents[key(cell.name, seed)])
         needs_files = tuple(f for f in files[cell.name] if waited_on or missing)
-        if (kept / "config.json").exists():
+        if (kept / "config.json").exists() and not cell.external:
             check_kept(study, cell, seed, kept)
-        if not _finished(kept):
+        if cell.external and not _finished(kept):
+            step = Step(cell, seed, "external", "another tool's run: --external-python trains it")
+        elif cell.study is not None:  # another study's cell: read, never trained here
+            step = Step(cell, seed, "kept" if _finished(kept) else "borrowed", cell.study)
+        elif not _finished(kept):
             step = Step(cell, seed, "train")
         elif not handoff_present(kept, needs_files):
             step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
@@ -331,11 +338,42 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
     return str(kept)
 
 
-def run(study: Study, seeds: tuple[int, ...], where: Where, options: grid.RayOptions) -> dict:
-    """Runs every step that is not kept, each after the steps of the cells it needs."""
+def run_external(step: Step, where: Where, study: Study, python: str, *_results) -> str:
+    """Makes an external cell's run with `python -m ...` (another tool) and keeps it."""
+    import subprocess
+
+    run_root = where.run_root / study.name
+    command = [python, "-m", *step.cell.external, "--seed", str(step.seed)]
+    subprocess.run([*command, "--run-root", str(run_root)], check=True)
+    run = where.run_dir(study, step.cell, step.seed)
+    keep.keep_run(run, where.kept_dir(study, step.cell, step.seed))
+    return str(run)
+
+
+def run(
+    study: Study,
+    seeds: tuple[int, ...],
+    where: Where,
+    options: grid.RayOptions,
+    external_python: str | None = None,
+) -> dict:
+    """Runs every step that is not kept, each after the steps of the cells it needs; external
+    cells only with `external_python`."""
     import functools
 
     steps = plan(study, seeds, where)
+    if external_python is None:
+        skipped = [step for step in steps if step.action == "external"]
+        for step in skipped:
+            print(f"skipped {step.key}: {step.why} (python -m experiments.study --help)")
+        steps = [step for step in steps if step.action != "external"]
+    borrowed = [step for step in steps if step.action == "borrowed"]
+    if borrowed:
+        owner = borrowed[0].why
+        raise ValueError(
+            f"study {study.name} reads {borrowed[0].key} of study {owner}, which is not kept "
+            f"yet: run python -m experiments.study {owner} first"
+        )
     todo = {step.key for step in steps if step.action != "kept"}
     threads = options.cpus_per_run if options.ray_enabled else None
     jobs = []
@@ -343,7 +381,10 @@ def run(study: Study, seeds: tuple[int, ...], where: Where, options: grid.RayOpt
         if step.key not in todo:
             continue
         after = tuple(k for k in needed(step.cell, step.seed) if k in todo)
-        job = functools.partial(run_step, study, step, where, threads)
+        if step.action == "external":
+            job = functools.partial(run_external, step, where, study, external_python)
+        else:
+            job = functools.partial(run_step, study, step, where, threads)
         jobs.append(grid.Job(step.key, job, after, short=step.action == "evaluate"))
     return grid.run_jobs(jobs, options)
 
@@ -355,6 +396,14 @@ def plan_text(study: Study, steps: list[Step]) -> str:
     for step in steps:
         if step.action == "kept":
             continue
+        if step.action == "borrowed":
+            waiting += 1
+            lines.append(f"  wait   {step.key} (kept by study {step.why}: run it first)")
+            continue
+        if step.action == "external":
+            waiting += 1
+            lines.append(f"  wait   {step.key} ({step.why})")
+            continue
         blocked = [k for k in needed(step.cell, step.seed) if k in train]
         if step.action == "train" and blocked:
             waiting += 1
@@ -362,8 +411,8 @@ def plan_text(study: Study, steps: list[Step]) -> str:
         else:
             why = f" ({step.why})" if step.why else ""
             lines.append(f"  {step.action:<6} {step.key}{why}")
-    kept = sum(step.action != "train" for step in steps)
-    to_train = len(train) - waiting
+    kept = sum(step.action in ("kept", "evaluate") for step in steps)
+    to_train = len(steps) - kept - waiting
     lines.append(f"to train: {to_train}, kept: {kept}, waiting: {waiting}")
     return "\n".join(lines)
 
@@ -388,6 +437,9 @@ class StudyConfig(grid.RayOptions):
     """Where finished cells are kept (`<results>/<study>/...`)."""
     docs: pathlib.Path = pathlib.Path("docs/results")
     """Where the report is written (`<docs>/<study>.md`)."""
+    external_python: str | None = None
+    """A Python with the other tool installed (Stable-Baselines3 and sb3-contrib) that makes the
+    study's external cells; without it they are skipped."""
 
 
 def main(config: StudyConfig) -> str:
@@ -408,7 +460,7 @@ def main(config: StudyConfig) -> str:
         return text
     if not config.report_only:
         start = time.perf_counter()
-        run(study, seeds, where, config)
+        run(study, seeds, where, config, config.external_python)
         print(f"{study.name}: every cell kept ({time.perf_counter() - start:.0f} s)")
     return study_report.write(study, where, config.docs)
 

@@ -180,7 +180,7 @@ def comparisons_table(study: Study, rows: list[dict]) -> str:
     lines = [
         f"| comparison | pairs | steps to {threshold} (ratio, by seed) | final success, IQM "
         "difference [95 % CI] | mean success over the run, IQM difference [95 % CI] | "
-        "P(better) on mean success [95 % CI] | verdict (mean success) |",
+        "P(better) on mean success [95 % CI] | verdict (final / mean) |",
         "|---|---|---|---|---|---|---|",
     ]
     for row in rows:
@@ -200,7 +200,7 @@ def comparisons_table(study: Study, rows: list[dict]) -> str:
         lines.append(
             f"| {study.label(c.condition)} vs {study.label(c.baseline)} | {pairs} | {cell} | "
             f"{_signed(row['final'])} | {_signed(row['mean'])} | {p:.2f} [{low:.2f}, "
-            f"{high:.2f}] | {verdict(row['mean'][1], row['mean'][2])} |"
+            f"{high:.2f}] | {verdict(*row['final'][1:])} / {verdict(*row['mean'][1:])} |"
         )
     return "\n".join(lines)
 
@@ -328,9 +328,12 @@ def render(study: Study, where, docs: pathlib.Path) -> str:
         "",
         "Differences are condition minus baseline, paired by seed and stratum; IQM and its "
         f"stratified bootstrap 95 % interval over seeds and strata ({REPS} resamples, rliable). "
-        "An interval that spans 0 is no difference. Steps to the first threshold: the ratio of "
-        "the condition's to the baseline's, median [min, max] (pairs), then the pairs in which "
-        "only one arm or neither reached it.",
+        "An interval that spans 0 is no difference. With 3 seeds on one stratum a percentile "
+        "bootstrap has few distinct resamples and its interval is narrower than the uncertainty "
+        "(P(better) 1.00 [1.00, 1.00] there says 3 of 3 seeds); more seeds or strata widen what "
+        "it can see. Steps to the first threshold: the ratio of the condition's to the "
+        "baseline's, median [min, max] (pairs), then the pairs in which only one arm or neither "
+        "reached it.",
         "",
         "## Cells",
         "",

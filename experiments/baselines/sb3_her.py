@@ -128,46 +128,47 @@ def main(config: SB3Config) -> dict:
     from tasks.gym_adapter import GymGoalEnv
 
     run_dir = config.run_root / config.task / f"sb3_{config.algorithm}" / f"seed_{config.seed}"
-    start = io.inspect_run_dir(run_dir, overwrite=config.overwrite, resume=False)
-    env, eval_env = GymGoalEnv(config.task), GymGoalEnv(config.task)
-    env.reset(seed=config.seed)
-    eval_env.reset(seed=config.seed + 100_003)
-    env, eval_env, prepare = _envs(config, env, eval_env)
-    model = _model(config, env)
-    io.open_run_dir(run_dir, start)
-    settings = {**dataclasses.asdict(config), "run_root": str(config.run_root)}
-    settings["sb3"] = dict(ZOO[config.algorithm], env=ZOO_ENV[config.algorithm])
-    io.write_text_atomic(run_dir / "config.json", json.dumps(settings, indent=2))
-    log = io.MetricsLog(run_dir / "metrics.jsonl")
-    log.truncate([])
-    trained, elapsed, epoch, success = 0, 0.0, 0, 0.0
-    while trained < config.steps:
-        begin = time.perf_counter()
-        model.learn(config.eval_every, reset_num_timesteps=False, progress_bar=False)
-        elapsed += time.perf_counter() - begin
-        trained += config.eval_every
-        success = evaluate(model, eval_env, config.eval_episodes, prepare)
-        log.write(
-            {
-                "epoch": epoch,
-                "env_steps": trained,
-                "wall_clock": elapsed,
-                "eval/success_rate": success,
-            }
-        )
-        print(
-            f"{config.algorithm} seed {config.seed}: {trained} steps, {elapsed:.1f} s, "
-            f"success {success:.2f}"
-        )
-        epoch += 1
-        if config.stop_at_success is not None and success >= config.stop_at_success:
-            break
-    return {
-        "run_dir": str(run_dir),
-        "env_steps": trained,
-        "wall_clock": elapsed,
-        "success": success,
-    }
+    with io.RunLock(run_dir):  # one writer per run folder, as experiments.train
+        start = io.inspect_run_dir(run_dir, overwrite=config.overwrite, resume=False)
+        env, eval_env = GymGoalEnv(config.task), GymGoalEnv(config.task)
+        env.reset(seed=config.seed)
+        eval_env.reset(seed=config.seed + 100_003)
+        env, eval_env, prepare = _envs(config, env, eval_env)
+        model = _model(config, env)
+        io.open_run_dir(run_dir, start)
+        settings = {**dataclasses.asdict(config), "run_root": str(config.run_root)}
+        settings["sb3"] = dict(ZOO[config.algorithm], env=ZOO_ENV[config.algorithm])
+        io.write_text_atomic(run_dir / "config.json", json.dumps(settings, indent=2))
+        log = io.MetricsLog(run_dir / "metrics.jsonl")
+        log.truncate([])
+        trained, elapsed, epoch, success = 0, 0.0, 0, 0.0
+        while trained < config.steps:
+            begin = time.perf_counter()
+            model.learn(config.eval_every, reset_num_timesteps=False, progress_bar=False)
+            elapsed += time.perf_counter() - begin
+            trained += config.eval_every
+            success = evaluate(model, eval_env, config.eval_episodes, prepare)
+            log.write(
+                {
+                    "epoch": epoch,
+                    "env_steps": trained,
+                    "wall_clock": elapsed,
+                    "eval/success_rate": success,
+                }
+            )
+            print(
+                f"{config.algorithm} seed {config.seed}: {trained} steps, {elapsed:.1f} s, "
+                f"success {success:.2f}"
+            )
+            epoch += 1
+            if config.stop_at_success is not None and success >= config.stop_at_success:
+                break
+        return {
+            "run_dir": str(run_dir),
+            "env_steps": trained,
+            "wall_clock": elapsed,
+            "success": success,
+        }
 
 
 if __name__ == "__main__":

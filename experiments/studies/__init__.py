@@ -55,6 +55,12 @@ class Cell:
         seeds: the seeds it runs (None: the study's); a source run shared by every seed of
             the cells that need it runs one.
         needs_seed: the seed of the cells it needs (None: its own seed).
+        study: the study that trains and keeps this cell, when it is another's (a shared
+            baseline): this study reads its kept runs and never trains it.
+        external: the run is another tool's (a Stable-Baselines3 arm): the module and
+            arguments of `python -m ...` that make it, given `--seed` and `--run-root`; the
+            engine runs it with `--external-python` (a Python that has the tool), and `config`
+            names only its task.
     """
 
     name: str
@@ -66,6 +72,8 @@ class Cell:
     evaluations: tuple[Evaluation, ...] = ()
     seeds: tuple[int, ...] | None = None
     needs_seed: int | None = None
+    study: str | None = None
+    external: tuple[str, ...] = ()
 
     @property
     def needs(self) -> tuple[str, ...]:

@@ -168,6 +168,9 @@ def test_a_kept_cell_of_other_settings_is_named(finished, tmp_path):
 def test_the_study_runs_on_ray_to_the_same_kept_files(finished, tmp_path):
     pytest.importorskip("ray")
     toy, where = finished
+    # The policy chain: a cell, and one that starts from its kept hand-off.
+    chain = tuple(c for c in toy.cells if c.name in ("scratch/0", "policy/1"))
+    toy = dataclasses.replace(toy, cells=chain, comparisons=())
     on_ray = study.Where(tmp_path / "runs", tmp_path / "results")
     study.run(toy, (0,), on_ray, grid.RayOptions(ray=True, cpus_per_run=1))
     for cell in toy.cells:

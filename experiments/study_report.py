@@ -54,7 +54,7 @@ def collect(study: Study, where) -> dict[tuple[str, str], dict[int, Run]]:
                 runs[int(seed_dir.name.removeprefix("seed_"))] = Run(records, evaluations)
         if runs:
             summarize.check_seeds(folder, [folder / f"seed_{s}" for s in sorted(runs)])
-        out.setdefault((cell.condition, cell.stratum), {}).update(runs)
+            out.setdefault((cell.condition, cell.stratum), {}).update(runs)
     return out
 
 
@@ -178,27 +178,26 @@ def _signed(values) -> str:
 def comparisons_table(study: Study, rows: list[dict]) -> str:
     threshold = study.thresholds[0]
     lines = [
-        f"| comparison | pairs | steps to {threshold} (ratio, by seed) | final success, IQM "
+        f"| comparison | pairs | steps to {threshold} (ratio, by seed) | minutes to {threshold} "
+        "(ratio, by seed) | final success, IQM "
         "difference [95 % CI] | mean success over the run, IQM difference [95 % CI] | "
         "P(better) on mean success [95 % CI] | verdict (final / mean) |",
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for row in rows:
         c = row["comparison"]
         reach = row["reach"]
-        cell = summarize.paired_reach_cell(
-            reach["steps"],
-            reach["only_this"],
-            reach["only_base"],
-            reach["neither"],
-            (f"by {c.condition} only", f"by {c.baseline} only"),
-        )
+        words = (f"by {c.condition} only", f"by {c.baseline} only")
+        counts = (reach["only_this"], reach["only_base"], reach["neither"])
+        cell = summarize.paired_reach_cell(reach["steps"], *counts, words)
+        minutes = summarize.paired_reach_cell(reach["minutes"], *counts, words)
         pairs = f"{len(row['seeds'])} seeds x {len(row['strata'])} strata"
         if row["left_out"]:
             pairs += f" (left out: {', '.join(row['left_out'])})"
         p, low, high = row["improvement"]
         lines.append(
             f"| {study.label(c.condition)} vs {study.label(c.baseline)} | {pairs} | {cell} | "
+            f"{minutes} | "
             f"{_signed(row['final'])} | {_signed(row['mean'])} | {p:.2f} [{low:.2f}, "
             f"{high:.2f}] | {verdict(*row['final'][1:])} / {verdict(*row['mean'][1:])} |"
         )
@@ -311,6 +310,19 @@ def figure(study: Study, kept, path: pathlib.Path) -> pathlib.Path:
 def render(study: Study, where, docs: pathlib.Path) -> str:
     """The generated part of the study's report (and its figure, written beside it)."""
     kept = collect(study, where)
+    if not kept:
+        return "\n".join(
+            [
+                f"# {study.name}",
+                "",
+                study.question,
+                "",
+                f"No cell of this study is kept yet: `python -m experiments.study {study.name} "
+                "--plan` lists what it trains; the study writes this report when a run of it "
+                "ends.",
+                "",
+            ]
+        )
     image = figure(study, kept, docs / study.name / "curves.png")
     rows = [row for c in study.comparisons if (row := compare(study, c, kept)) is not None]
     parts = [
@@ -333,7 +345,8 @@ def render(study: Study, where, docs: pathlib.Path) -> str:
         "(P(better) 1.00 [1.00, 1.00] there says 3 of 3 seeds); more seeds or strata widen what "
         "it can see. Steps to the first threshold: the ratio of the condition's to the "
         "baseline's, median [min, max] (pairs), then the pairs in which only one arm or neither "
-        "reached it.",
+        "reached it; minutes likewise (wall-clock of the kept runs, which may have shared the "
+        "machine: the study's page says).",
         "",
         "## Cells",
         "",

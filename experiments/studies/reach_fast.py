@@ -26,6 +26,10 @@ STUDY = arms_study(
         Cell(name="reach_default", config=TrainConfig(task="fetch_reach", epochs=10, video=False)),
         sb3_reach("tqc"),
     ),
-    comparisons=(("reach_fast", "reach_default"), ("reach_fast", "sb3_tqc")),
+    comparisons=(
+        ("reach_default", "sb3_tqc"),
+        ("reach_fast", "reach_default"),
+        ("reach_fast", "sb3_tqc"),
+    ),
     thresholds=(0.9, 1.0),
 )

@@ -117,7 +117,10 @@ def test_keep_leaves_a_kept_run_trained_again_alone_unless_its_curve_differs(tmp
 def test_report_of_a_folder_of_experiments(tmp_path):
     from experiments import report
 
-    kept = pathlib.Path(__file__).resolve().parents[2] / "experiments/results/cvae_hand_reach/hand_reach"
+    kept = (
+        pathlib.Path(__file__).resolve().parents[2]
+        / "experiments/results/cvae_hand_reach/hand_reach"
+    )
     shutil.copytree(kept, tmp_path / "hand_reach")
     table = report.main(report.ReportConfig(path=tmp_path / "hand_reach", thresholds=(0.1,)))
     assert table.count("cvae_") == 4 and "| 5 |" in table  # vanilla: 5 seeds

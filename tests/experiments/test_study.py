@@ -85,14 +85,9 @@ def test_a_study_runs_end_to_end_and_keeps_only_the_hand_offs_it_needs(finished)
     # The trimmed policy holds the policy's fields only, and is small.
     payload = io.load_checkpoint(_kept(where, toy, "scratch/0") / study.POLICY)
     fields = {path.split(".")[1].split("[")[0] for path in payload["state"].paths}
-    assert fields == {
-        "actor_params",
-        "critic_params",
-        "target_actor_params",
-        "target_critic_params",
-        "observation_stats",
-        "goal_stats",
-    }
+    from agents.ddpg_her.learning import POLICY_FIELDS
+
+    assert fields == set(POLICY_FIELDS)  # no optimiser state, no CVAE
     run_best = where.run_dir(toy, toy.cell("scratch/0"), 0) / study.POLICY
     assert (_kept(where, toy, "scratch/0") / study.POLICY).stat().st_size < run_best.stat().st_size
     text = study.plan_text(toy, study.plan(toy, (0,), where))

@@ -64,6 +64,7 @@ class GoalEnv(dm_env.Environment):
         self._spec = self._task.goal_spec
         self.is_success = 0.0
         self._needs_reset = True
+        self._started = False
         self._steps = 0
 
     @property
@@ -95,15 +96,22 @@ class GoalEnv(dm_env.Environment):
 
     def reset(self) -> dm_env.TimeStep:
         self._needs_reset = False
+        self._started = True
         self._steps = 0
         return self._convert(self._env.reset())
 
     def step(self, action) -> dm_env.TimeStep:
         """Steps one control step.
 
+        After the last step of an episode, a step starts the next one (dm_env's contract).
+
         Raises:
+            RuntimeError: before the first `reset` (the action would be dropped), as
+                `BatchedGoalEnv.step` does.
             ValueError: wrong action shape or NaN/inf entries (nothing is stepped).
         """
+        if not self._started:
+            raise RuntimeError("GoalEnv.step before the first reset(): call reset() first")
         action = kernels.validate_action(action, self._spec.action_dim)
         if self._needs_reset:
             return self.reset()

@@ -3,6 +3,11 @@
 Dict observations (`observation`, `achieved_goal`, `desired_goal`), `info["is_success"]`, a
 batched `compute_reward(achieved_goal, desired_goal, info)` and truncation at the time limit,
 so Gymnasium code (Stable-Baselines3's HER among it) runs unchanged. Needs the `gym` extra.
+
+Importing this module registers every task as a Gymnasium id, `cvae_her/<CamelName>-v0`
+(`cvae_her/FetchPush-v0`, `cvae_her/HandEggRotate-v0`, ...; `IDS` maps task names to them),
+with its episode length as `max_episode_steps`; `gymnasium.make(id, reward_type="dense")` and
+other task settings are passed to the task.
 """
 
 import numpy as np
@@ -125,3 +130,25 @@ class GymGoalEnv(gym.Env):
 
     def close(self):
         self._env.close()
+
+
+def gym_id(name: str) -> str:
+    """The Gymnasium id of a task: `fetch_pick_and_place` -> `cvae_her/FetchPickAndPlace-v0`."""
+    return "cvae_her/" + "".join(part.capitalize() for part in name.split("_")) + "-v0"
+
+
+def _episode_length(name: str) -> int:
+    # The Fetch tasks and hand_reach run 50 control steps, the hand's manipulation tasks 100
+    # (their GoalSpec.episode_length; a test checks every id against it).
+    return 50 if name.startswith("fetch_") or name == "hand_reach" else 100
+
+
+IDS = {name: gym_id(name) for name in tasks.ALL}
+for _name, _id in IDS.items():
+    if _id not in gym.registry:
+        gym.register(
+            id=_id,
+            entry_point="tasks.gym_adapter:GymGoalEnv",
+            max_episode_steps=_episode_length(_name),
+            kwargs={"name": _name},
+        )

@@ -36,3 +36,39 @@ def test_reset_seed_is_reproducible():
     first = GymGoalEnv("fetch_reach").reset(seed=5)[0]
     second = GymGoalEnv("fetch_reach").reset(seed=5)[0]
     np.testing.assert_array_equal(first["desired_goal"], second["desired_goal"])
+
+
+def test_every_task_is_a_gymnasium_id_that_makes_and_steps():
+    import gymnasium
+    import numpy as np
+
+    import tasks
+    from tasks import gym_adapter
+
+    assert set(gym_adapter.IDS) == set(tasks.ALL)
+    assert gym_adapter.IDS["fetch_pick_and_place"] == "cvae_her/FetchPickAndPlace-v0"
+    for name, gym_id in gym_adapter.IDS.items():
+        env = gymnasium.make(gym_id)
+        observation, info = env.reset(seed=0)
+        spec = env.unwrapped._spec
+        assert env.spec.max_episode_steps == spec.episode_length, name
+        assert observation["observation"].shape == (spec.observation_dim,), name
+        observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        assert np.isfinite(reward) and not terminated and not truncated and "is_success" in info
+        env.close()
+    dense = gymnasium.make("cvae_her/FetchReach-v0", reward_type="dense")
+    dense.reset(seed=0)
+    assert -1.0 < dense.step(np.zeros(4, np.float32))[1] < 0.0  # minus a distance, not {-1, 0}
+
+
+def test_goal_env_step_before_the_first_reset_raises():
+    import pytest
+
+    import tasks
+    from tasks.adapter import GoalEnv
+
+    env = GoalEnv(tasks.load("fetch_reach", seed=0))
+    with pytest.raises(RuntimeError, match="before the first reset"):
+        env.step([0.0, 0.0, 0.0, 0.0])
+    env.reset()
+    assert env.step([0.0, 0.0, 0.0, 0.0]).mid()

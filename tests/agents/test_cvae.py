@@ -287,7 +287,11 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     from experiments.loop import evaluate_policy
 
     result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2, policy="cvae"))
-    assert result["policy"] == "cvae" and result["success_rate"] in (0.0, 0.5, 1.0)
+    # The same episodes acted by the CVAE through the library give the same rate (deterministic).
+    best = config.run_dir / "checkpoints" / "best.npz"
+    seed = evaluate.EvaluateConfig(path=best).seed
+    direct, _ = evaluate_policy("fetch_reach", best, 2, seed, policy="cvae")
+    assert result["policy"] == "cvae" and result["success_rate"] == direct
     _, (agent_fns, state) = evaluate_policy(
         "fetch_reach", config.run_dir / "checkpoints" / "latest.npz", 1, 0
     )

@@ -275,7 +275,9 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
     result = evaluate.main(
         evaluate.EvaluateConfig(path=config.run_dir, episodes=2, video=video, video_episodes=1)
     )
-    assert result["episodes"] == 2 and result["success_rate"] in (0.0, 0.5, 1.0)
+    # Evaluation is deterministic for a seed: the same episodes again give the same rate.
+    again = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2))
+    assert result["episodes"] == 2 and result["success_rate"] == again["success_rate"]
     if video is not None:
         assert video.stat().st_size > 1000 and result["video"] == str(video)
 

@@ -40,7 +40,9 @@ class TrainConfig:
     """A training run: `python -m experiments.train --task fetch_push --seed 0`."""
 
     task: str = "fetch_reach"
-    """Registered task name (see tasks.ALL)."""
+    """The task: fetch_reach, fetch_push, fetch_slide, fetch_pick_and_place, hand_reach,
+    hand_block, hand_block_rotate_z, hand_block_rotate_parallel, hand_block_rotate_xyz, hand_egg,
+    hand_egg_rotate, hand_pen, hand_pen_rotate (tasks.ALL)."""
     preset: presets.PresetName = None
     learner: Literal["ddpg", "sac"] = "ddpg"
     """The learner: DDPG + HER (as published) or SAC + HER (agents/sac_her/README.md)."""

@@ -24,7 +24,9 @@ class RenderConfig:
     """Settings of a rendering run."""
 
     task: str = "fetch_pick_and_place"
-    """Registered task name (see tasks.ALL)."""
+    """The task: fetch_reach, fetch_push, fetch_slide, fetch_pick_and_place, hand_reach,
+    hand_block, hand_block_rotate_z, hand_block_rotate_parallel, hand_block_rotate_xyz, hand_egg,
+    hand_egg_rotate, hand_pen, hand_pen_rotate (tasks.ALL)."""
     policy: Literal["scripted", "zero", "random"] = "scripted"
     """Who acts: the task's scripted controller, zero actions, or uniform random actions."""
     out: pathlib.Path = pathlib.Path("runs/render/episode.mp4")

@@ -145,3 +145,17 @@ def test_an_unknown_goal_setting_is_named_with_the_known_ones():
     config = TrainConfig(task="fetch_push", goal_setting="far_lefty")
     with pytest.raises(ValueError, match="did you mean 'far_left'.*far_left"):
         config.validate()
+
+
+def test_help_of_task_lists_every_registered_task():
+    import re
+
+    import tasks
+    from experiments import render
+    from experiments.config import TrainConfig
+
+    for config_type in (TrainConfig, render.RenderConfig):
+        source = __import__("inspect").getsource(config_type)
+        listed = re.search(r'task: str = "\w+"\n\s+"""The task: (.*?) \(tasks\.ALL\)', source, re.S)
+        names = [name.strip() for name in " ".join(listed.group(1).split()).split(",")]
+        assert names == list(tasks.ALL), config_type.__name__

@@ -9,6 +9,9 @@ from experiments.studies.learners_fetch_push import STUDY as LEARNERS
 
 LEFT_QUARTER = dict(goal_offset=(0.0, 0.075, 0.0), goal_range=0.075)
 SAC_KL = CVAEConfig(enabled=True, batch_size=256, **KL)
+SAC_KL_FROZEN = CVAEConfig(enabled=True, batch_size=256, frozen=True, **KL)
+# SAC + HER on the published recipe, 12 epochs.
+SAC = dict(epochs=12, learner="sac", agent=DDPGConfig(batch_size=1024))
 
 STUDY = arms_study(
     name="kl_prior_fetch_push_sac",
@@ -32,9 +35,7 @@ STUDY = arms_study(
             name="sac_cvae_kl_cb256",
             config=run(
                 "fetch_push",
-                epochs=12,
-                learner="sac",
-                agent=DDPGConfig(batch_size=1024),
+                **SAC,
                 cvae=SAC_KL,
             ),
         ),
@@ -42,10 +43,8 @@ STUDY = arms_study(
             name="sac_cvae_kl_transfer_frozen_cb256_from_left",
             config=run(
                 "fetch_push",
-                epochs=12,
-                learner="sac",
-                agent=DDPGConfig(batch_size=1024),
-                cvae=CVAEConfig(enabled=True, batch_size=256, frozen=True, **KL),
+                **SAC,
+                cvae=SAC_KL_FROZEN,
             ),
             cvae_from=("cvae_only_left",),
             needs_seed=0,

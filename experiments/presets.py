@@ -7,17 +7,17 @@ normaliser, action L2, Polyak 0.95 stay as published):
 - `published`: the 19-worker-equivalent schedule the studies have used (38 episodes and 40 SGD
   steps of batch 1024 per cycle, 256 x 3 networks, 50 evaluation episodes after each epoch of
   the task's published number of cycles);
-- `fast`: the fastest point of the measured frontier on fetch_push (`experiments.recipe_sweep`,
-  3 seeds, README "A faster recipe"): the published schedule with 128 x 3 networks, 0.9
+- `fast`: the fastest point of the measured frontier on fetch_push (study `recipe_fetch_push`,
+  3 seeds, docs/results/recipe_fetch_push.md): the published schedule with 128 x 3 networks, 0.9
   in 6.3 [4.6, 6.7] minutes against the published recipe's 8.8 [8.0, 10.2] in the same
   sessions (1.4 x; the goal of 2 x is not met), at 1.33M [1.04M, 1.47M] steps instead of 998k;
   on fetch_pick_and_place, to 0.8: 11.4 [10.9, 11.8] minutes against 14.0 [8.7, 19.3] (1.2 x,
   2 of 3 seeds), at 2.04M [2.04M, 2.52M] steps instead of 1.71M.
 - `fast_hand`: `fast` with 80 SGD steps per cycle instead of 40, for the Shadow Hand, whose
-  physics is 60-75 % of an epoch, so SGD steps are cheap beside it (`experiments.recipe_sweep`
-  point `h128-s80` on hand_block_rotate_z, 3 seeds, docs/recipe.md "The hand": 0.5 evaluation
-  success in 2.28M [2.19M, 2.47M] steps and 33.4 [30.5, 33.8] minutes, 3 of 3 seeds; the
-  published recipe was not run beside it).
+  physics is 60-75 % of an epoch, so SGD steps are cheap beside it (study
+  `recipe_hand_block_rotate_z`, point `h128-s80`, 3 seeds: 0.5 evaluation success in 2.28M
+  [2.19M, 2.47M] steps and 33.4 [30.5, 33.8] minutes, 3 of 3 seeds; the published recipe was
+  not run beside it).
 
 `apply(config, name)` sets a recipe's values on a `TrainConfig` (the sizes go to `agent`) or a
 study config (fields of the same names); `experiments.cli.run` applies `--preset NAME` before it

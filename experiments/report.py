@@ -1,12 +1,10 @@
-"""Rebuilds a study's tables and figures from kept results alone:
-`python -m experiments.report experiments/results/hand_reach`.
+"""A table and a figure of any folder of runs: `python -m experiments.report runs/fetch_reach`.
 
 The studies of `experiments/studies/` have their own reports (`python -m experiments.study NAME
---report-only`); a `.../<task>/recipe` folder gets the recipe frontier
-(`experiments.recipe_sweep`, its target the last threshold); any other folder of experiments
-(`<task>/<experiment>/seed_<n>/metrics.jsonl`, the CVAE studies) gets one table row and one
-curve per experiment (`report.md`, `report.csv`, `report.png`). Only `metrics.jsonl` and
-`config.json` are read, so a clone regenerates them.
+--report-only`); this one is for your own runs: a folder of experiments
+(`<folder>/<experiment>/seed_<n>/metrics.jsonl`, what `experiments.train` writes under
+`runs/<task>/`) gets one table row and one curve per experiment (`report.md`, `report.csv`,
+`report.png`). Only `metrics.jsonl` and `config.json` are read.
 """
 
 import csv
@@ -23,30 +21,17 @@ class ReportConfig:
     """Which study to rebuild."""
 
     path: tyro.conf.Positional[pathlib.Path]
-    """A study folder: `<root>/<task>/recipe`, or a task folder of experiments."""
+    """A folder of experiments (`<experiment>/seed_<n>/`)."""
     thresholds: tuple[float, ...] = (0.5, 0.9)
-    """Success levels to time (folders of experiments; goal transfer uses its own)."""
+    """Success levels to time."""
     max_steps: int | None = None
-    """Cut every run at this many env steps (folders of experiments)."""
+    """Cut every run at this many env steps."""
 
 
 def main(config: ReportConfig) -> str:
     path = config.path
     if not path.is_dir():
         raise FileNotFoundError(f"{path} is not a folder")
-    if path.name == "recipe":
-        from experiments import recipe_sweep
-
-        kept = [p.name for p in path.iterdir() if any(p.glob("seed_*/metrics.jsonl"))]
-        points = tuple(sorted(kept))
-        study = recipe_sweep.RecipeSweepConfig(
-            task=path.parent.name,
-            points=points,
-            target=config.thresholds[-1],
-            run_root=path.parent.parent,
-            report_only=True,
-        )
-        return recipe_sweep.main(study)
     experiments = sorted(p for p in path.iterdir() if any(p.glob("seed_*/metrics.jsonl")))
     if not experiments:
         raise FileNotFoundError(f"no <experiment>/seed_*/metrics.jsonl under {path}")

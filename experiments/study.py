@@ -4,6 +4,7 @@
     python -m experiments.study goal_transfer_fetch_reach --plan
     python -m experiments.study goal_transfer_fetch_reach [--seeds 0 1 2] [--ray]
     python -m experiments.study goal_transfer_fetch_reach --report-only
+    python -m experiments.study my_study.py --plan      # your own file that defines STUDY
 
 Every cell of a study is one `experiments.train` run per seed, in
 `runs/<study>/<task>/<cell>/seed_<n>/`. As a cell finishes, the study keeps it under
@@ -139,25 +140,52 @@ def needed(step_cell: Cell, seed: int) -> list[str]:
     return [key(name, step_cell.need_seed(seed)) for name in step_cell.needs]
 
 
-def pairs(study: Study, seeds: tuple[int, ...]) -> list[tuple[Cell, int]]:
-    """The (cell, seed) runs of `seeds`, and the runs of other seeds they need (a shared
-    source run), cell by cell in the study's order (so each after the runs it needs)."""
+def pairs(
+    study: Study, seeds: tuple[int, ...], only: tuple[str, ...] | None = None
+) -> list[tuple[Cell, int]]:
+    """The (cell, seed) runs of `seeds` (of the cells `only`, when given), and the runs they
+    need (a chain's earlier cells, a shared source run of another seed), seed by seed (every
+    cell's seed 0, then seed 1, ...: the arms of a study are interleaved, so the machine's load
+    falls on each alike), each after the runs it needs.
+
+    Raises:
+        ValueError: `only` names a cell the study has not.
+    """
+    for name in only or ():
+        if name not in {cell.name for cell in study.cells}:
+            known = ", ".join(cell.name for cell in study.cells)
+            raise ValueError(f"study {study.name} has no cell {name!r}; its cells: {known}")
     wanted = {
         key(cell.name, seed)
         for cell in study.cells
         for seed in seeds
-        if cell.seeds is None or seed in cell.seeds
+        if (cell.seeds is None or seed in cell.seeds) and (only is None or cell.name in only)
     }
     for cell in reversed(study.cells):  # the runs they need, transitively
         for seed in {int(k.rsplit("_", 1)[1]) for k in wanted if k.startswith(f"{cell.name}/")}:
             wanted.update(needed(cell, seed))
     every = sorted({int(k.rsplit("_", 1)[1]) for k in wanted})
-    return [
-        (cell, seed) for cell in study.cells for seed in every if key(cell.name, seed) in wanted
-    ]
+    ordered: list[tuple[Cell, int]] = []
+    placed: set[str] = set()
+
+    def place(cell: Cell, seed: int) -> None:
+        if key(cell.name, seed) in placed:
+            return
+        for name in cell.needs:  # declared before it, so this ends
+            place(study.cell(name), cell.need_seed(seed))
+        placed.add(key(cell.name, seed))
+        ordered.append((cell, seed))
+
+    for seed in every:
+        for cell in study.cells:
+            if key(cell.name, seed) in wanted:
+                place(cell, seed)
+    return ordered
 
 
-def plan(study: Study, seeds: tuple[int, ...], where: Where) -> list[Step]:
+def plan(
+    study: Study, seeds: tuple[int, ...], where: Where, only: tuple[str, ...] | None = None
+) -> list[Step]:
     """Each cell's step for each seed, in the order they can run.
 
     A cell is kept when its kept copy is finished, with its evaluations, and holds the
@@ -169,7 +197,7 @@ def plan(study: Study, seeds: tuple[int, ...], where: Where) -> list[Step]:
         StudyChanged: a kept run is another run than its cell declares.
     """
     files = handoffs(study)
-    runs = pairs(study, seeds)
+    runs = pairs(study, seeds, only)
     dependents: dict[str, list[str]] = {key(cell.name, seed): [] for cell, seed in runs}
     for cell, seed in runs:
         for name in needed(cell, seed):
@@ -356,12 +384,13 @@ def run(
     where: Where,
     options: grid.RayOptions,
     external_python: str | None = None,
+    only: tuple[str, ...] | None = None,
 ) -> dict:
-    """Runs every step that is not kept, each after the steps of the cells it needs; external
-    cells only with `external_python`."""
+    """Runs every step that is not kept (of the cells `only` and those they need, when given),
+    each after the steps of the cells it needs; external cells only with `external_python`."""
     import functools
 
-    steps = plan(study, seeds, where)
+    steps = plan(study, seeds, where, only)
     if external_python is None:
         skipped = [step for step in steps if step.action == "external"]
         for step in skipped:
@@ -422,11 +451,13 @@ class StudyConfig(grid.RayOptions):
     """Which study and what to do with it."""
 
     name: tyro.conf.Positional[str | None] = None
-    """The study (`--list` names them)."""
+    """The study (`--list` names them), or a Python file that defines `STUDY` (your own)."""
     list: bool = False
     """Print one line per study (its name, then what it asks) and exit."""
     seeds: tuple[int, ...] | None = None
     """Seeds (default: the study's own)."""
+    cells: tuple[str, ...] | None = None
+    """Only these cells (and the cells they need); default: every cell."""
     plan: bool = False
     """Print what would train, what is kept and what waits for what; train nothing."""
     report_only: bool = False
@@ -455,12 +486,12 @@ def main(config: StudyConfig) -> str:
     seeds = study.seeds if config.seeds is None else tuple(config.seeds)
     where = Where(config.run_root, config.results)
     if config.plan:
-        text = plan_text(study, plan(study, seeds, where))
+        text = plan_text(study, plan(study, seeds, where, config.cells))
         print(text)
         return text
     if not config.report_only:
         start = time.perf_counter()
-        run(study, seeds, where, config, config.external_python)
+        run(study, seeds, where, config, config.external_python, config.cells)
         print(f"{study.name}: every cell kept ({time.perf_counter() - start:.0f} s)")
     return study_report.write(study, where, config.docs)
 

@@ -48,6 +48,13 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'tasks' has no attribute {name!r}")
 
 
+def episode_length(name: str) -> int:
+    """Control steps per episode of task `name` without building it: 50 for the Fetch tasks
+    and hand_reach, 100 for the hand's manipulation tasks (each task's
+    `GoalSpec.episode_length`; a test checks every task against it)."""
+    return 50 if name.startswith("fetch_") or name == "hand_reach" else 100
+
+
 def make_task(name: str, **kwargs):
     """Builds the registered task `name` (a `GoalTask`) with keyword overrides.
 

@@ -137,18 +137,12 @@ def gym_id(name: str) -> str:
     return "cvae_her/" + "".join(part.capitalize() for part in name.split("_")) + "-v0"
 
 
-def _episode_length(name: str) -> int:
-    # The Fetch tasks and hand_reach run 50 control steps, the hand's manipulation tasks 100
-    # (their GoalSpec.episode_length; a test checks every id against it).
-    return 50 if name.startswith("fetch_") or name == "hand_reach" else 100
-
-
 IDS = {name: gym_id(name) for name in tasks.ALL}
 for _name, _id in IDS.items():
     if _id not in gym.registry:
         gym.register(
             id=_id,
             entry_point="tasks.gym_adapter:GymGoalEnv",
-            max_episode_steps=_episode_length(_name),
+            max_episode_steps=tasks.episode_length(_name),
             kwargs={"name": _name},
         )

@@ -1,4 +1,4 @@
-"""DDPG + HER settings, with the published defaults (OpenAI baselines her/; agents/ddpg_her/README.md)."""
+"""DDPG + HER settings, with the published defaults (OpenAI baselines her/; see README.md)."""
 
 import dataclasses
 from typing import Literal

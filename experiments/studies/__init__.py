@@ -102,6 +102,9 @@ class Comparison:
         return f"{self.condition} vs {self.baseline}"
 
 
+SECTIONS = ("time", "frontier", "wall_clock")
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Study:
     """A study: its cells, what it measures and how it is reported.
@@ -114,6 +117,11 @@ class Study:
         thresholds: success levels whose steps are reported (the first is the headline).
         comparisons: the comparisons it reports, with intervals.
         labels: condition -> its name in tables and figures.
+        sections: further parts of its report: "time" (each condition's minutes to the first
+            threshold and seconds per 100k env steps of physics, acting, learner and
+            evaluation), "frontier" (a figure: minutes against env steps to the first
+            threshold, one point per condition), "wall_clock" (the grid's wall-clock times,
+            from `wall_clock.json` of its kept results, written by `experiments.ray_bench`).
     """
 
     name: str
@@ -123,8 +131,15 @@ class Study:
     thresholds: tuple[float, ...] = (0.5, 0.9)
     comparisons: tuple[Comparison, ...] = ()
     labels: tuple[tuple[str, str], ...] = ()
+    sections: tuple[str, ...] = ()
 
     def __post_init__(self):
+        unknown = [name for name in self.sections if name not in SECTIONS]
+        if unknown:
+            raise ValueError(
+                f"study {self.name}: unknown report section {unknown[0]!r}; known: "
+                f"{', '.join(SECTIONS)}"
+            )
         seen = set()
         for cell in self.cells:
             if cell.name in seen:
@@ -180,16 +195,36 @@ def _module(name: str):
 
 
 def get(name: str) -> Study:
-    """The study called `name`.
+    """The study called `name`, or the `STUDY` of the Python file `name` (a path ending in
+    `.py`: a researcher's own study, outside this package).
 
     Raises:
-        ValueError: no such study, naming the closest and the known ones.
+        ValueError: no such study (naming the closest and the known ones), or a file that
+            does not exist or defines no `STUDY`.
     """
     import difflib
 
+    if name.endswith(".py"):
+        return _from_file(name)
     known = names()
     if name not in known:
         close = difflib.get_close_matches(name, known, n=1)
         hint = f"did you mean {close[0]!r}? " if close else ""
         raise ValueError(f"unknown study {name!r}; {hint}known: {', '.join(known)}")
     return _module(name).STUDY
+
+
+def _from_file(name: str) -> Study:
+    import importlib.util
+    import pathlib
+
+    path = pathlib.Path(name)
+    if not path.is_file():
+        raise ValueError(f"no study file {path}")
+    spec = importlib.util.spec_from_file_location(f"{__name__}._file_{path.stem}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    study = getattr(module, "STUDY", None)
+    if not isinstance(study, Study):
+        raise ValueError(f"study file {path} defines no STUDY (a experiments.studies.Study)")
+    return study

@@ -1,6 +1,8 @@
-"""Study grids, on Ray and not: the same results as sequentially, chains as dependencies, a
-worker killed mid-run, a driver killed and started again, an unreachable cluster."""
+"""Study grids, on Ray and not: chains as dependencies, a worker killed mid-run, a driver killed
+and started again, an unreachable cluster (that Ray gives the sequential results is
+tests/experiments/test_study.py's)."""
 
+import dataclasses
 import functools
 import json
 import os
@@ -11,12 +13,11 @@ import sys
 import threading
 import time
 
-import numpy as np
 import pytest
 
-from experiments import cvae_study, grid, io
-from experiments.loop import train
-from tests.helpers import TINY_AGENT
+from experiments import grid, io, study
+from experiments.studies import Cell, Study
+from tests.helpers import tiny_config
 
 pytest.importorskip("ray")
 
@@ -33,46 +34,11 @@ def ray_instance():
     ray.shutdown()
 
 
-def _tiny(config, pid_file=None):
-    """A cvae_study cell on the tiny budget (module level: Ray workers import it); writes the
-    process id of the worker that runs it to `pid_file`."""
-    tiny = config.__class__(
-        **{**vars(config), "agent": TINY_AGENT, "cycles_per_epoch": 1, "eval_episodes": 2}
-    )
-    if pid_file is not None:
-        pathlib.Path(pid_file).write_text(str(os.getpid()))
-    return train(tiny, progress=False)
-
-
-def _study(tmp_path, **overrides):
-    settings = dict(
-        task="fetch_reach",
-        variants=("vanilla",),
-        seeds=(0, 1),
-        epochs=2,
-        num_envs=2,
-        batch_size=32,
-        eval_episodes=2,
-        run_root=tmp_path,
-        stop_at_success=None,
-    )
-    return cvae_study.CVAEStudyConfig(**{**settings, **overrides})
-
-
-COMPARED = ("env_steps", "sgd_steps", "eval/success_rate", "train/success_rate", "loss/critic")
-
-
-def test_a_ray_grid_gives_the_sequential_results(tmp_path):
-    cvae_study.main(_study(tmp_path / "sequential", seeds=(1,)), train_fn=_tiny)
-    cvae_study.main(_study(tmp_path / "ray", seeds=(1,), ray=True), train_fn=_tiny)
-    for seed in (1,):
-        a = io.read_metrics(tmp_path / f"sequential/fetch_reach/cvae_vanilla/seed_{seed}")
-        b = io.read_metrics(tmp_path / f"ray/fetch_reach/cvae_vanilla/seed_{seed}")
-        assert [r["epoch"] for r in a] == [r["epoch"] for r in b] == [0, 1]
-        for x, y in zip(a, b):
-            for key in COMPARED:  # the same seeds; XLA's threading may round differently
-                np.testing.assert_allclose(x[key], y[key], rtol=1e-4, err_msg=key)
-    assert (tmp_path / "ray/fetch_reach/cvae_study.md").exists()
+def _one_cell(epochs: int, seeds=(0,)) -> Study:
+    """A study of one tiny cell."""
+    config = dataclasses.replace(tiny_config(pathlib.Path("unused")), epochs=epochs)
+    cell = Cell(name="vanilla", config=config, condition="vanilla", stratum="fetch_reach")
+    return Study(name="grid", question="one tiny cell", cells=(cell,), seeds=seeds)
 
 
 def _record(log: str, name: str, dependencies):
@@ -144,15 +110,20 @@ def test_a_failed_run_fails_the_runs_that_need_it_and_nothing_else(tmp_path):
     assert started == ["other"]
 
 
+def _holder(run: pathlib.Path) -> int:
+    """The process id the run's lock file names (`io.RunLock`: "pid N on host H")."""
+    return int((run / io.LOCK).read_text().split()[1])
+
+
 def test_a_worker_killed_mid_run_resumes_on_another_with_every_epoch_once(tmp_path):
-    pid_file = tmp_path / "pid"
-    study = _study(tmp_path, seeds=(0,), epochs=6, ray=True)
-    run = tmp_path / "fetch_reach/cvae_vanilla/seed_0"
+    grid_study = _one_cell(epochs=6)
+    where = study.Where(tmp_path / "runs", tmp_path / "results")
+    run = where.run_dir(grid_study, grid_study.cells[0], 0)
     errors = []
 
     def drive():
         try:
-            cvae_study.main(study, train_fn=functools.partial(_tiny, pid_file=str(pid_file)))
+            study.run(grid_study, (0,), where, grid.RayOptions(ray=True, cpus_per_run=1))
         except Exception as error:  # reported below
             errors.append(error)
 
@@ -163,12 +134,14 @@ def test_a_worker_killed_mid_run_resumes_on_another_with_every_epoch_once(tmp_pa
         if (run / "metrics.jsonl").exists() and len(io.read_metrics(run)) >= 2:
             break
         time.sleep(0.2)
-    first = int(pid_file.read_text())
+    first = _holder(run)
     os.kill(first, signal.SIGKILL)
     driver.join(timeout=300)
     assert not errors, errors
-    assert int(pid_file.read_text()) != first  # retried in another worker process
+    assert _holder(run) != first  # retried in another worker process
     assert [r["epoch"] for r in io.read_metrics(run)] == list(range(6))
+    kept = where.kept_dir(grid_study, grid_study.cells[0], 0)
+    assert [r["epoch"] for r in io.read_metrics(kept)] == list(range(6))
 
 
 def test_an_unreachable_cluster_is_one_clear_error():
@@ -179,19 +152,35 @@ def test_an_unreachable_cluster_is_one_clear_error():
         grid.run_jobs([job], grid.RayOptions(ray_address="nowhere"))
 
 
+STUDY_FILE = """
+import dataclasses, pathlib
+from experiments.studies import Cell, Study
+from tests.helpers import tiny_config
+
+config = dataclasses.replace(tiny_config(pathlib.Path("unused")), epochs=2)
+STUDY = Study(
+    name="driver",
+    question="one tiny cell, two seeds",
+    seeds=(0, 1),
+    cells=(Cell(name="vanilla", config=config, condition="vanilla", stratum="fetch_reach"),),
+)
+"""
+
+
 def test_a_killed_driver_started_again_continues_the_grid(tmp_path):
-    args = [sys.executable, "-m", "experiments.cvae_study", "--task", "fetch_reach"]
-    args += ["--variants", "vanilla", "--seeds", "0", "1", "--epochs", "2"]
-    args += ["--cycles-per-epoch", "1", "--num-envs", "2", "--batch-size", "32"]
-    # Sequential: the skipping of finished runs is the same job (`grid.train_run`) on Ray.
-    args += ["--eval-episodes", "2", "--run-root", str(tmp_path), "--hidden-sizes", "16", "16"]
-    first = tmp_path / "fetch_reach/cvae_vanilla_h16x16/seed_0"
+    # A researcher's own study file, run by the entry point; sequential: the skipping of
+    # finished runs is the same job (`grid.train_run`) on Ray.
+    (tmp_path / "driver.py").write_text(STUDY_FILE)
+    args = [sys.executable, "-m", "experiments.study", str(tmp_path / "driver.py")]
+    args += ["--run-root", str(tmp_path / "runs"), "--results", str(tmp_path / "results")]
+    args += ["--docs", str(tmp_path / "docs")]
+    first = tmp_path / "results/driver/fetch_reach/vanilla/seed_0"
     driver = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
     try:
         deadline = time.time() + 240
-        while time.time() < deadline and not (first / "success_rate.png").exists():
+        while time.time() < deadline and not (first / "metrics.jsonl").exists():
             time.sleep(0.2)
-        assert (first / "success_rate.png").exists(), driver.stdout.read()[-2000:]
+        assert (first / "metrics.jsonl").exists(), driver.stdout.read()[-2000:]
         driver.send_signal(signal.SIGKILL)
         driver.wait()
         before = (first / "metrics.jsonl").stat().st_mtime_ns
@@ -201,5 +190,6 @@ def test_a_killed_driver_started_again_continues_the_grid(tmp_path):
         # would stop every Ray instance of the machine, a researcher's running grid too)
         driver.kill()
     assert (first / "metrics.jsonl").stat().st_mtime_ns == before  # not trained again
-    second = tmp_path / "fetch_reach/cvae_vanilla_h16x16/seed_1"
+    second = tmp_path / "results/driver/fetch_reach/vanilla/seed_1"
     assert [r["epoch"] for r in io.read_metrics(second)] == [0, 1]
+    assert "vanilla" in (tmp_path / "docs/driver.md").read_text()

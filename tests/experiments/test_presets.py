@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from experiments import cli, cvae_study, presets, recipe_sweep, studies
+from experiments import cli, grid, presets, studies, study, study_report
 from experiments import train as train_module
 from experiments.config import TrainConfig
 
@@ -41,16 +41,7 @@ def test_explicit_flags_override_a_preset_wherever_they_stand():
     assert cli.run(lambda c: c, TrainConfig, []) == TrainConfig()
 
 
-def test_the_studies_take_presets_and_their_defaults_are_one():
-    # The cvae study's defaults are the preset it names.
-    default = cvae_study.CVAEStudyConfig()
-    assert presets.apply(default, default.preset) == default
-    config = cli.run(
-        lambda c: c, cvae_study.CVAEStudyConfig, ["--preset", "published", "--batch-size", "8"]
-    )
-    assert (config.batch_size, config.num_envs) == (8, presets.get("published").num_envs)
-    run = cvae_study.variant_config(config, "vanilla", 0)
-    assert (run.agent.batch_size, run.agent.n_batches) == (8, 40)
+def test_the_object_tasks_multi_goal_studies_run_the_fast_recipe():
     # The multi-goal studies of the object tasks run the fast recipe's learner.
     fast = presets.get("fast")
     for name in ("goal_transfer_fetch_push", "goal_transfer_fetch_pick_and_place"):
@@ -80,17 +71,22 @@ def test_help_says_what_each_preset_sets(capsys):
 
 
 def test_sweep_points_parse_and_bad_tokens_raise():
+    from experiments.studies._recipe import parse_point
+
     base = presets.get("published")
-    recipe, threads = recipe_sweep.parse_point("b512-s20-e16-h128-v10-t1", base)
+    recipe, threads = parse_point("b512-s20-e16-h128-v10-t1", base)
     assert (recipe.batch_size, recipe.n_batches, recipe.num_envs) == (512, 20, 16)
     assert (recipe.hidden_sizes, recipe.eval_episodes, threads) == ((128, 128, 128), 10, 1)
-    assert recipe_sweep.parse_point("published", base) == (base, 0)
+    assert parse_point("published", base) == (base, 0)
     for bad in ("q12", "b", "b0", "b512-x"):
         with pytest.raises(ValueError, match="point"):
-            recipe_sweep.parse_point(bad, base)
+            parse_point(bad, base)
 
 
-def test_sweep_runs_points_interleaved_and_draws_its_frontier(tmp_path, monkeypatch):
+def test_a_recipe_sweep_runs_its_points_interleaved_and_reports_time_and_frontier(
+    tmp_path, monkeypatch
+):
+    from experiments.studies._recipe import recipe_study
     from tests.helpers import TINY_AGENT
 
     # Tiny networks under every point (only the tokens of the names change them).
@@ -106,43 +102,37 @@ def test_sweep_runs_points_interleaved_and_draws_its_frontier(tmp_path, monkeypa
             cycles_per_epoch=None,
         ),
     )
-    order = []
-
-    def train_fn(config):
-        order.append((config.experiment, config.seed))
-        from experiments.loop import train
-
-        return train(config, progress=False)
-
-    study = recipe_sweep.RecipeSweepConfig(
+    sweep = recipe_study(
+        name="sweep",
         task="fetch_reach",
         points=("tiny", "b64-e4"),
         base="tiny",
         seeds=(0, 1),
         target=1.0,
+        max_minutes=5.0,
         max_env_steps=400,
         eval_every_steps=200,
-        run_root=tmp_path,
     )
-    markdown = recipe_sweep.main(study, train_fn=train_fn)
-    assert order == [
-        ("recipe/tiny", 0),
-        ("recipe/b64-e4", 0),
-        ("recipe/tiny", 1),
-        ("recipe/b64-e4", 1),
-    ]
-    config = recipe_sweep.point_config(study, "b64-e4", 0)
+    config = sweep.cell("b64-e4").config
     assert (config.num_envs, config.agent.batch_size, config.cycles_per_epoch) == (4, 64, 1)
-    out = tmp_path / "fetch_reach" / "recipe"
-    assert "| b64-e4 |" in markdown and (out / "recipe_frontier.png").stat().st_size > 1000
-    assert len((out / "recipe_sweep.csv").read_text().splitlines()) == 3
-    # Runs stopped at their budget are finished: a second call trains nothing.
-    order.clear()
-    recipe_sweep.main(study, train_fn=train_fn)
-    assert order == []
-    # The report rebuilds the frontier from the metrics alone.
-    from experiments import report
+    assert (config.stop_at_success, config.max_env_steps) == (1.0, 400)
+    order = []
+    train_run = grid.train_run
 
-    (out / "recipe_frontier.png").unlink()
-    table = report.main(report.ReportConfig(path=out, thresholds=(1.0,)))
-    assert "| b64-e4 |" in table and (out / "recipe_frontier.png").exists()
+    def recorded(config, *args):
+        order.append((config.run_dir.parent.name, config.seed))
+        return train_run(config, *args)
+
+    monkeypatch.setattr(grid, "train_run", recorded)
+    where = study.Where(tmp_path / "runs", tmp_path / "results")
+    study.run(sweep, sweep.seeds, where, grid.RayOptions())
+    assert order == [("tiny", 0), ("b64-e4", 0), ("tiny", 1), ("b64-e4", 1)]  # interleaved
+    # Runs stopped at their budget are finished and kept: a second call trains nothing.
+    order.clear()
+    study.run(sweep, sweep.seeds, where, grid.RayOptions())
+    assert order == []
+    text = study_report.write(sweep, where, tmp_path / "docs")
+    time_rows = text.split("## Time", 1)[1].split("## Frontier", 1)[0]
+    assert "| tiny | fetch_reach | 2 |" in time_rows and "| b64-e4 | fetch_reach | 2 |" in time_rows
+    assert (tmp_path / "docs/sweep/frontier.png").stat().st_size > 1000
+    assert "b64-e4 vs tiny" in text

@@ -52,6 +52,7 @@ def test_every_task_is_a_gymnasium_id_that_makes_and_steps():
         observation, info = env.reset(seed=0)
         spec = env.unwrapped._spec
         assert env.spec.max_episode_steps == spec.episode_length, name
+        assert tasks.episode_length(name) == spec.episode_length, name
         assert observation["observation"].shape == (spec.observation_dim,), name
         observation, reward, terminated, truncated, info = env.step(env.action_space.sample())
         assert np.isfinite(reward) and not terminated and not truncated and "is_success" in info

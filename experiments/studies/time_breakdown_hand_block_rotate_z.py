@@ -1,0 +1,34 @@
+"""Where an epoch's time goes on the hand, for three recipes: two epochs of 10 cycles each, one
+seed, the time breakdown in seconds per 100k env steps (a measurement of cost, not of
+learning: the report makes no comparison of success)."""
+
+import dataclasses
+
+from experiments import presets
+from experiments.config import TrainConfig
+from experiments.studies import Cell, Study
+
+PROBE = TrainConfig(task="hand_block_rotate_z", epochs=2, video=False)
+
+
+def probe(preset: str, **agent) -> TrainConfig:
+    """Two epochs of 10 cycles of the recipe `preset` (its agent settings changed by `agent`)."""
+    config = dataclasses.replace(presets.apply(PROBE, preset), cycles_per_epoch=10)
+    return dataclasses.replace(config, agent=dataclasses.replace(config.agent, **agent))
+
+
+STUDY = Study(
+    name="time_breakdown_hand_block_rotate_z",
+    question="hand_block_rotate_z: how much of an epoch is physics, acting and learning, for "
+    "the published recipe, the fast one and the fast one with 80 SGD steps a cycle?",
+    cells=tuple(
+        Cell(name=name, config=config, condition=name, stratum="hand_block_rotate_z")
+        for name, config in (
+            ("published", probe("published")),
+            ("fast", probe("fast")),
+            ("h128s80", probe("fast", n_batches=80)),
+        )
+    ),
+    seeds=(0,),
+    sections=("time",),
+)

@@ -6,9 +6,9 @@ import pathlib
 from collections.abc import Mapping
 from typing import Literal
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
-from agents.learner import LEARNERS
+from agents.registry import LEARNERS
 from agents.sac_her.config import SACConfig
 from experiments import presets
 
@@ -33,6 +33,9 @@ RESUME_MAY_CHANGE = (
     "init_from",
     "agent.cvae.init_from",
 )
+
+
+VIDEO = pathlib.Path("final_policy.mp4")  # the final policy's video, in the run directory
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -93,11 +96,12 @@ class TrainConfig:
     at once). A run folder has one writer: a second is refused with the holder's pid and host."""
     init_from: pathlib.Path | None = None
     """Start from a saved policy: a run directory or a checkpoint file."""
-    video: bool = True
-    """Render an MP4 of the final policy at the end."""
+    video: pathlib.Path | None = VIDEO
+    """Where the final policy's MP4 is rendered at the end (and its middle frame as a PNG
+    beside it); a relative path is inside the run directory; None: no video."""
     video_episodes: int = 2
     """Episodes in the final video."""
-    agent: DDPGConfig = dataclasses.field(default_factory=DDPGConfig)
+    agent: AgentConfig = dataclasses.field(default_factory=AgentConfig)
     """The learner's hyper-parameters (DDPG + HER's published ones; SAC's under agent.sac)."""
 
     @property
@@ -127,6 +131,8 @@ class TrainConfig:
                 raise ValueError(f"{name} must be a positive integer, got {value}")
         if self.cycles < 1:
             raise ValueError(f"cycles_per_epoch must be positive, got {self.cycles}")
+        if self.video is not None and not isinstance(self.video, (str, pathlib.PurePath)):
+            raise ValueError(f"video must be a path or None, got {self.video!r}")
         if self.num_threads < 0:
             raise ValueError(f"num_threads must be non-negative, got {self.num_threads}")
         if not self.lock_wait >= 0:
@@ -220,8 +226,8 @@ def to_dict(config) -> dict:
     return out
 
 
-def saved_agent_config(saved_config, what: str) -> DDPGConfig:
-    """The agent settings (`DDPGConfig`) of a saved run's config, checked.
+def saved_agent_config(saved_config, what: str) -> AgentConfig:
+    """The agent settings (`AgentConfig`) of a saved run's config, checked.
 
     Settings this version does not know, or a config that is not a mapping of settings, are
     refused rather than ignored: a setting of another version may change what the saved
@@ -244,7 +250,7 @@ def saved_agent_config(saved_config, what: str) -> DDPGConfig:
         names = {f.name for f in dataclasses.fields(config_type)}
         found = [f"{prefix}{key}" for key in entry if key not in names]
         for key, sub_type in nested.items():
-            if config_type is DDPGConfig and isinstance(entry.get(key), dict):
+            if config_type is AgentConfig and isinstance(entry.get(key), dict):
                 found += unknown(entry[key], sub_type, f"{prefix}{key}.")
         return found
 
@@ -254,7 +260,7 @@ def saved_agent_config(saved_config, what: str) -> DDPGConfig:
         if not isinstance(saved.get(key, {}), dict):
             kind = type(saved[key]).__name__
             raise ValueError(f"{what}: its setting agent.{key} is a {kind}, not a mapping")
-    names = unknown(saved, DDPGConfig, "agent.")
+    names = unknown(saved, AgentConfig, "agent.")
     if names:
         raise ValueError(
             f"{what}: its settings {', '.join(names)} are not known to this version of the code"
@@ -273,7 +279,7 @@ def saved_agent_config(saved_config, what: str) -> DDPGConfig:
             kwargs["cvae"] = CVAEConfig(**cvae)
         if "sac" in kwargs:
             kwargs["sac"] = SACConfig(**tuples(kwargs["sac"]))
-        return DDPGConfig(**kwargs).validate()
+        return AgentConfig(**kwargs).validate()
     except (TypeError, ValueError) as error:
         raise ValueError(f"{what}: its agent settings are malformed: {error}") from None
 
@@ -371,7 +377,9 @@ def from_dict(saved: dict, what: str = "config.json") -> TrainConfig:
     for key, value in saved.items():
         if key == "agent":
             value = saved_agent_config(saved, what)
-        elif key in ("run_root", "init_from") and value is not None:
+        elif key == "video" and isinstance(value, bool):  # saved before it was a path
+            value = VIDEO if value else None
+        elif key in ("run_root", "init_from", "video") and value is not None:
             value = pathlib.Path(value)
         elif isinstance(value, list):
             value = tuple(value)

@@ -1,5 +1,6 @@
-"""Converts checkpoints of format 1 (pickles) to the current format: `python -m
-experiments.convert_checkpoint runs/fetch_push/default/seed_0`.
+"""Converts checkpoints of format 1 (pickles) to the current format:
+
+    python -m experiments.convert_checkpoint runs/fetch_push/default/seed_0
 
 A plain unpickling runs whatever code the file carries, which is why the project no longer
 loads pickles. This command is the one place that reads them, and it reads them through an

@@ -1,4 +1,5 @@
-"""`make demo`: trains DDPG + HER on fetch_reach from scratch, then plots and renders it.
+"""`make demo` (`python -m experiments.demo`): trains DDPG + HER on fetch_reach from scratch,
+then plots and renders it.
 
 Writes runs/fetch_reach/demo/seed_0/ (metrics, checkpoints, success_rate.png and
 final_policy.mp4). A few minutes on a 2-core machine.

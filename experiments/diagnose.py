@@ -26,15 +26,16 @@ import tyro
 
 import tasks
 from agents.cvae import losses as cvae_losses
-from agents.ddpg_her import her, learning
-from agents.ddpg_her import replay as replay_lib
-from agents.ddpg_her.learning import SATURATED, kl_weight, policy_params
-from experiments import (
-    cli,  # noqa: E402
-    io,
-)
+from agents.cvae.guidance import kl_weight
+from agents.ddpg_her import learning
+from agents.ddpg_her.learning import SATURATED
+from agents.her import replay as replay_lib
+from agents.her import sampling
+from agents.learner import policy_params
+from experiments import cli, io
+from experiments.agent import Agent
+from experiments.checkpoints import restore_replay, saved_learner
 from experiments.config import env_kwargs, saved_agent_config
-from experiments.loop import Agent, _restore_replay, saved_learner
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -45,7 +46,7 @@ class DiagnoseConfig:
     """A run directory."""
     checkpoint: str = "latest.npz"
     """Checkpoint whose parameters are examined: latest.npz or best.npz."""
-    batch_size: int = 4096
+    samples: int = 4096
     """Transitions sampled from the replay."""
     seed: int = 0
     """Seed of the sample."""
@@ -63,8 +64,8 @@ def _quantiles(values) -> dict:
 
 
 def main(config: DiagnoseConfig) -> dict:
-    if config.batch_size < 1:
-        raise ValueError(f"batch_size must be positive, got {config.batch_size}")
+    if config.samples < 1:
+        raise ValueError(f"samples must be positive, got {config.samples}")
     latest = io.load_checkpoint(
         io.resolve_checkpoint(config.path, io.LATEST),
         required=("config", "state", "replay_episodes", "replay_size", "replay_insert_index"),
@@ -87,11 +88,11 @@ def main(config: DiagnoseConfig) -> dict:
         goal_spec.goal_dim,
         goal_spec.action_dim,
     )
-    replay = _restore_replay(empty, latest)
-    batch = her.sample_transitions(
+    replay = restore_replay(empty, latest)
+    batch = sampling.sample_transitions(
         jax.random.PRNGKey(config.seed),
         replay,
-        config.batch_size,
+        config.samples,
         agent_config.replay_strategy,
         agent_config.future_p,
         goal_spec.reward_fn,
@@ -107,7 +108,7 @@ def main(config: DiagnoseConfig) -> dict:
     report = {
         "checkpoint": str(checkpoint),
         "env_steps": int(payload.get("env_steps", -1)),
-        "transitions": config.batch_size,
+        "transitions": config.samples,
         "saturated_fraction": (np.abs(action) > SATURATED * agent_config.max_u)
         .mean(0)
         .round(4)

@@ -15,7 +15,7 @@ from experiments import (
     io,
 )
 from experiments.config import env_kwargs
-from experiments.loop import evaluate_policy
+from experiments.evaluation import evaluate_policy
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -31,7 +31,8 @@ class EvaluateConfig:
     seed: int = 12345
     """Seed of the evaluation episodes."""
     video: pathlib.Path | None = None
-    """Also render this many episodes (see --video-episodes) to this MP4."""
+    """Also render --video-episodes episodes to this MP4 (and its middle frame to a PNG
+    beside it)."""
     video_episodes: int = 2
     """Episodes in the video."""
     policy: Literal["actor", "cvae"] = "actor"
@@ -63,16 +64,15 @@ def main(config: EvaluateConfig) -> dict:
 
         render_config = render.RenderConfig(
             task=task,
-            out=config.video,
-            episodes=config.video_episodes,
+            video=config.video,
+            video_episodes=config.video_episodes,
             seed=config.seed,
         )
-        frames, successes = render.render_episodes(
+        _, successes = render.record(
             render_config,
             agent.policy_fn(policy_params(state), cvae=config.policy == "cvae"),
             env_kwargs(payload["config"]),
         )
-        render.write_video(config.video, frames)
         result["video"], result["video_success"] = str(config.video), successes
     print(json.dumps(result, indent=2))
     return result

@@ -374,10 +374,11 @@ class MetricsLog:
 
 
 def _line(record: dict) -> str:
-    return json.dumps({key: _plain(value) for key, value in record.items()}) + "\n"
+    return json.dumps({key: plain(value) for key, value in record.items()}) + "\n"
 
 
-def _plain(value):
+def plain(value):
+    """A NumPy or JAX scalar as the Python number JSON takes; anything else as it is."""
     if isinstance(value, (np.generic, np.ndarray)) or hasattr(value, "dtype"):
         return np.asarray(value).item()
     return value

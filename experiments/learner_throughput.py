@@ -2,6 +2,7 @@
 
     python -m experiments.learner_throughput
     python -m experiments.learner_throughput --batch-sizes 1024 --variants vanilla variance kl
+    python -m experiments.learner_throughput --variants kl --agent.cvae.batch-size 256
 
 The floor is (measured float32 matrix-multiply rate) / (FLOPs of one SGD step, from XLA's cost
 analysis of the compiled step): the most SGD steps per second the network's arithmetic allows.
@@ -23,12 +24,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from agents.cvae.config import CVAEConfig
-from agents.ddpg_her import replay as replay_lib
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
+from agents.her import replay as replay_lib
 from agents.types import Episodes
 from experiments import cli
-from experiments.loop import Agent
+from experiments.agent import Agent
 from tasks.common.goals import GoalSpec, position_goal_fns
 
 
@@ -37,26 +37,29 @@ class LearnerThroughputConfig:
     """Settings of the learner benchmark."""
 
     batch_sizes: tuple[int, ...] = (256, 1024)
-    """Batch sizes to measure."""
+    """Batch sizes to measure (each replaces `agent.batch_size`)."""
     cycles: int = 5
     """Timed training cycles (of n_batches SGD steps) per batch size; the median is reported
     (at least 1)."""
     matmul_size: int = 1024
     """Side of the square float32 matrices of the matmul-rate measurement."""
     variants: tuple[Literal["vanilla", "cvae", "variance", "kl", "kl_mc"], ...] = ("vanilla",)
-    """Learners to measure (see the module docstring)."""
-    cvae_batch_size: int | None = None
-    """`agent.cvae.batch_size` of the CVAE variants (None: the whole batch)."""
-    hidden_sizes: tuple[int, ...] = (256, 256, 256)
-    """Hidden widths of the actor and the critic."""
+    """Learners to measure (see the module docstring): each sets its CVAE settings over
+    `agent.cvae`'s (so `--agent.cvae.batch-size 256 --variants kl` measures the KL with 256
+    CVAE rows)."""
+    agent: AgentConfig = dataclasses.field(
+        default_factory=lambda: AgentConfig(hidden_sizes=(256, 256, 256))
+    )
+    """The learner's settings, as `experiments.train` takes them."""
 
 
+# Each variant's CVAE settings, set over the agent's own.
 VARIANTS = {
-    "vanilla": CVAEConfig(),
-    "cvae": CVAEConfig(enabled=True),
-    "variance": CVAEConfig(enabled=True, variance_exploration=True),
-    "kl": CVAEConfig(enabled=True, kl_weight=0.05, kl_samples=8),
-    "kl_mc": CVAEConfig(
+    "vanilla": dict(enabled=False),
+    "cvae": dict(enabled=True),
+    "variance": dict(enabled=True, variance_exploration=True),
+    "kl": dict(enabled=True, kl_weight=0.05, kl_samples=8),
+    "kl_mc": dict(
         enabled=True, kl_weight=0.05, kl_estimator="monte_carlo", kl_samples=8, iwae_samples=8
     ),
 }
@@ -80,18 +83,13 @@ def _fetch_push_spec() -> GoalSpec:
     return GoalSpec(25, 3, 4, 50, reward_fn, success_fn)
 
 
-def measure(
-    batch_size: int,
-    cycles: int,
-    variant: str = "vanilla",
-    cvae_batch_size: int | None = None,
-    hidden_sizes: tuple[int, ...] = (256, 256, 256),
-) -> dict:
+def measure(agent: AgentConfig, batch_size: int, cycles: int, variant: str = "vanilla") -> dict:
+    """FLOPs of one SGD step of `agent` (batch `batch_size`, the CVAE settings of `variant`)
+    and, with `cycles` > 0, the SGD steps per second of its training cycle and the share of
+    the cycle that HER sampling takes."""
     spec = _fetch_push_spec()
-    cvae = VARIANTS[variant]
-    if cvae.enabled:
-        cvae = dataclasses.replace(cvae, batch_size=cvae_batch_size)
-    config = DDPGConfig(batch_size=batch_size, hidden_sizes=hidden_sizes, cvae=cvae)
+    cvae = dataclasses.replace(agent.cvae, **VARIANTS[variant])
+    config = dataclasses.replace(agent, batch_size=batch_size, cvae=cvae)
     agent = Agent(config, spec)
     state = agent.learner.init(jax.random.PRNGKey(0))
     rng = np.random.default_rng(0)
@@ -139,10 +137,10 @@ def measure(
 
 
 def _transitions(agent, replay, batch_size, key=None):
-    from agents.ddpg_her import her
+    from agents.her import sampling
 
     config = agent.config
-    return her.sample_transitions(
+    return sampling.sample_transitions(
         jax.random.PRNGKey(1) if key is None else key,
         replay,
         batch_size,
@@ -157,9 +155,9 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
         raise ValueError(f"cycles must be at least 1, got {config.cycles}")
     rate = matmul_rate(config.matmul_size)
     print(f"float32 matmul ({config.matmul_size}^2): {rate / 1e9:.1f} GFLOP/s")
-    if config.cvae_batch_size is not None:
-        print(f"CVAE rows per SGD step: {config.cvae_batch_size}")
-    print(f"hidden sizes: {'x'.join(str(w) for w in config.hidden_sizes)}")
+    if config.agent.cvae.batch_size is not None:
+        print(f"CVAE rows per SGD step: {config.agent.cvae.batch_size}")
+    print(f"hidden sizes: {'x'.join(str(w) for w in config.agent.hidden_sizes)}")
     print(
         "| learner | batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor "
         "| HER sampling share of the cycle |"
@@ -168,9 +166,7 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
     rows = []
     for variant in config.variants:
         for batch_size in config.batch_sizes:
-            row = measure(
-                batch_size, config.cycles, variant, config.cvae_batch_size, config.hidden_sizes
-            )
+            row = measure(config.agent, batch_size, config.cycles, variant)
             floor = rate / row["flops_per_step"]
             row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
             rows.append(row)

@@ -12,6 +12,7 @@ import json
 import pathlib
 
 import matplotlib
+import tyro
 
 from experiments import cli
 
@@ -22,7 +23,12 @@ import numpy as np  # noqa: E402
 from experiments.io import reached_stop, read_metrics  # noqa: E402
 
 
-def _runs(path: pathlib.Path) -> list[pathlib.Path]:
+def seed_runs(path: pathlib.Path) -> list[pathlib.Path]:
+    """The runs of `path`: itself when it is a run directory, else its seed_* runs.
+
+    Raises:
+        FileNotFoundError: neither holds a metrics.jsonl.
+    """
     path = pathlib.Path(path)
     if (path / "metrics.jsonl").exists():
         return [path]
@@ -41,7 +47,7 @@ def curves(path: pathlib.Path, metric: str = "eval/success_rate"):
         ValueError: no seed under `path` logs `metric`.
     """
     out = []
-    for run in _runs(path):
+    for run in seed_runs(path):
         all_records = read_metrics(run)
         records = [r for r in all_records if metric in r]
         if not records:
@@ -134,7 +140,7 @@ def plot_runs(
 class PlotConfig:
     """Which runs to plot."""
 
-    paths: tuple[pathlib.Path, ...]
+    paths: tyro.conf.Positional[tuple[pathlib.Path, ...]]
     """Run directories or folders of seed_* runs; each is one curve."""
     out: pathlib.Path = pathlib.Path("runs/plots/success_rate.png")
     """Output PNG."""

@@ -126,13 +126,13 @@ def train_settings(source, **agent_settings) -> dict:
     """The TrainConfig settings of a recipe held by `source` (a Recipe, or a study config
     with fields of the same names): episodes, evaluation, cycles, and the agent's sizes with
     `agent_settings` (its CVAE, ...)."""
-    from agents.ddpg_her.config import DDPGConfig
+    from agents.config import AgentConfig
 
     return dict(
         num_envs=source.num_envs,
         eval_episodes=source.eval_episodes,
         cycles_per_epoch=source.cycles_per_epoch,
-        agent=DDPGConfig(
+        agent=AgentConfig(
             batch_size=source.batch_size,
             n_batches=source.n_batches,
             hidden_sizes=tuple(source.hidden_sizes),

@@ -1,6 +1,9 @@
 """Renders episodes of a task off-screen to an MP4 (and a PNG frame).
 
-python -m experiments.render --task fetch_pick_and_place --policy scripted --out pnp.mp4
+python -m experiments.render --task fetch_pick_and_place --policy scripted --video pnp.mp4
+
+`record` is the one way a video is made: by this module, by `experiments.train` (the final
+policy's) and by `experiments.evaluate` (a saved policy's).
 """
 
 import dataclasses
@@ -11,11 +14,7 @@ import numpy as np
 
 import tasks  # sets MUJOCO_GL=egl unless set, before dm_control loads
 from experiments import cli
-from experiments.rendering import (  # noqa: F401  (re-exported for callers)
-    check_rendering,
-    write_png,
-    write_video,
-)
+from experiments.rendering import check_rendering, write_png, write_video
 from tasks.adapter import GoalEnv
 
 
@@ -23,15 +22,15 @@ from tasks.adapter import GoalEnv
 class RenderConfig:
     """Settings of a rendering run."""
 
-    task: str = "fetch_pick_and_place"
+    task: str = "fetch_reach"
     """The task: fetch_reach, fetch_push, fetch_slide, fetch_pick_and_place, hand_reach,
     hand_block, hand_block_rotate_z, hand_block_rotate_parallel, hand_block_rotate_xyz, hand_egg,
     hand_egg_rotate, hand_pen, hand_pen_rotate (tasks.ALL)."""
     policy: Literal["scripted", "zero", "random"] = "scripted"
     """Who acts: the task's scripted controller, zero actions, or uniform random actions."""
-    out: pathlib.Path = pathlib.Path("runs/render/episode.mp4")
+    video: pathlib.Path = pathlib.Path("runs/render/episode.mp4")
     """Output MP4 path; a PNG of the middle frame is written beside it."""
-    episodes: int = 2
+    video_episodes: int = 2
     """Number of episodes, one after another in the video."""
     seed: int = 0
     """Seed of the task (object starts and goals) and of random actions."""
@@ -49,15 +48,15 @@ class RenderConfig:
 def render_episodes(
     config: RenderConfig, policy=None, task_kwargs: dict | None = None
 ) -> tuple[list[np.ndarray], list[float]]:
-    """Runs `config.episodes` episodes and returns their frames and final successes.
+    """Runs `config.video_episodes` episodes and returns their frames and final successes.
 
     Args:
         config: what to render.
         policy: optional `GoalObservation -> action`; overrides `config.policy`.
         task_kwargs: options of `tasks.load` (a trained policy's task settings).
     """
-    if config.episodes < 1:
-        raise ValueError(f"episodes must be at least 1, got {config.episodes}")
+    if config.video_episodes < 1:
+        raise ValueError(f"video_episodes must be at least 1, got {config.video_episodes}")
     if config.width < 16 or config.height < 16:
         raise ValueError(f"frame size {config.width}x{config.height} is too small")
     env = GoalEnv(tasks.load(config.task, seed=config.seed, **(task_kwargs or {})))
@@ -81,7 +80,7 @@ def render_episodes(
         return env.render(config.height, config.width, camera)
 
     frames, successes = [], []
-    for _ in range(config.episodes):
+    for _ in range(config.video_episodes):
         timestep = env.reset()
         frames.append(check_rendering(frame))
         while not timestep.last():
@@ -91,13 +90,22 @@ def render_episodes(
     return frames, successes
 
 
-def main(config: RenderConfig) -> pathlib.Path:
-    frames, successes = render_episodes(config)
-    video = write_video(config.out, frames)
-    png = config.frame_png or config.out.with_suffix(".png")
+def record(
+    config: RenderConfig, policy=None, task_kwargs: dict | None = None
+) -> tuple[pathlib.Path, list[float]]:
+    """Renders the episodes (`render_episodes`) to `config.video` and their middle frame to a
+    PNG (`config.frame_png`, or beside the video); returns the video's path and the episodes'
+    final successes."""
+    frames, successes = render_episodes(config, policy, task_kwargs)
+    video = write_video(config.video, frames)
+    png = config.frame_png or config.video.with_suffix(".png")
     write_png(png, frames[len(frames) // 2])
     print(f"wrote {video} ({len(frames)} frames) and {png}; final success {successes}")
-    return video
+    return video, successes
+
+
+def main(config: RenderConfig) -> pathlib.Path:
+    return record(config)[0]
 
 
 if __name__ == "__main__":

@@ -66,9 +66,25 @@ def handoffs(study: Study) -> dict[str, tuple[str, ...]]:
             out[name].add(POLICY)
         for name in cell.cvae_from:
             out[name].add(CVAE)
-        if cell.evaluations:
-            out[cell.name].add(POLICY)
+        for evaluation in cell.evaluations:
+            out[cell.name].add(reads(evaluation))
     return {name: tuple(sorted(files)) for name, files in out.items()}
+
+
+def _handed_on(study: Study, cell: Cell) -> set[str]:
+    """The hand-offs of `cell` that later cells read (its best policy, its CVAE)."""
+    files = set()
+    for other in study.cells:
+        if cell.name in other.policy_from:
+            files.add(POLICY)
+        if cell.name in other.cvae_from:
+            files.add(CVAE)
+    return files
+
+
+def reads(evaluation: Evaluation) -> str:
+    """The hand-off an evaluation reads: the best policy, or the CVAE alone."""
+    return CVAE if evaluation.policy == "cvae" else POLICY
 
 
 def _sha256(path: pathlib.Path) -> str:
@@ -205,9 +221,15 @@ def plan(
     action: dict[str, Step] = {}
     for cell, seed in reversed(runs):  # a run's dependents come after it
         kept = where.kept_dir(study, cell, seed)
-        missing = [e.file for e in cell.evaluations if not (kept / e.file).exists()]
+        missing = [e for e in cell.evaluations if not (kept / e.file).exists()]
         waited_on = any(action[k].action == "train" for k in dependents[key(cell.name, seed)])
-        needs_files = tuple(f for f in files[cell.name] if waited_on or missing)
+        needs_files = tuple(
+            f
+            for f in files[cell.name]
+            if (waited_on and f in _handed_on(study, cell))
+            or any(e.required and reads(e) == f for e in missing)
+        )
+        missing = [e.file for e in missing if e.required or handoff_present(kept, (reads(e),))]
         if (kept / "config.json").exists() and not cell.external:
             check_kept(study, cell, seed, kept)
         if cell.external and not _finished(kept):
@@ -287,28 +309,25 @@ def cell_config(study: Study, cell: Cell, seed: int, where: Where):
 def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: pathlib.Path):
     """Writes `evaluation` of the best policy in `folder` (a run or its kept copy) to `out`."""
     from experiments.config import env_kwargs
-    from experiments.loop import evaluate_policy
+    from experiments.evaluation import evaluate_cvae, evaluate_policy
 
     saved = _config_of(folder)
     options = env_kwargs({**saved, **dict(evaluation.task_settings)})
-    success, _ = evaluate_policy(
-        saved["task"],
-        folder / POLICY,
-        evaluation.episodes,
-        cell_seed + evaluation.seed_offset,
-        policy=evaluation.policy,
-        task_kwargs=options,
-    )
+    seed = cell_seed + evaluation.seed_offset
+    if evaluation.policy == "cvae":
+        success = evaluate_cvae(saved, folder / CVAE, evaluation.episodes, seed, options)
+    else:
+        success, _ = evaluate_policy(
+            saved["task"], folder / POLICY, evaluation.episodes, seed, task_kwargs=options
+        )
     record = {"episodes": evaluation.episodes, "success_rate": success}
     io.write_text_atomic(out / evaluation.file, json.dumps(record) + "\n")
 
 
-def keep_cell(
-    run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...], with_cvae: bool = False
-) -> None:
+def keep_cell(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> None:
     """Keeps a finished run and its hand-off `files` (the best policy trimmed to what
-    `--init-from` reads, and its CVAE where `with_cvae`: an evaluation of the CVAE alone),
-    listed with their SHA-256 in handoff.json."""
+    `--init-from` and acting read; the CVAE as the run saved it), listed with their SHA-256 in
+    handoff.json."""
     from agents import checkpoint
 
     keep.keep_run(run, kept)
@@ -318,7 +337,7 @@ def keep_cell(
         if name == POLICY:
             payload = io.load_checkpoint(run / name)
             state = payload["state"]
-            fields = _kept_fields(payload["config"], with_cvae)
+            fields = _kept_fields(payload["config"])
             pairs = [
                 (p, leaf)
                 for p, leaf in zip(state.paths, state.leaves)
@@ -334,14 +353,12 @@ def keep_cell(
         io.write_text_atomic(kept / HANDOFF, json.dumps(listed, indent=2) + "\n")
 
 
-def _kept_fields(saved_config: dict, with_cvae: bool) -> tuple[str, ...]:
-    """The state fields a policy hand-off keeps: what `--init-from` copies and what acting
-    with the actor or the CVAE reads."""
+def _kept_fields(saved_config: dict) -> tuple[str, ...]:
+    """The state fields a policy hand-off keeps: what `--init-from` copies and acting reads."""
     from agents.ddpg_her.learning import POLICY_FIELDS as DDPG
     from agents.sac_her.learning import POLICY_FIELDS as SAC
 
-    fields = SAC if saved_config.get("learner") == "sac" else DDPG
-    return (*fields, "cvae_state", "cvae_stats") if with_cvae else fields
+    return SAC if saved_config.get("learner") == "sac" else DDPG
 
 
 def run_step(study: Study, step: Step, where: Where, threads: int | None, *_results) -> str:
@@ -351,7 +368,7 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
     files = handoffs(study)[cell.name]
     if step.action == "evaluate":
         for evaluation in cell.evaluations:
-            if not (kept / evaluation.file).exists():
+            if not (kept / evaluation.file).exists() and evaluation.file in step.why.split(", "):
                 evaluate(seed, evaluation, kept, kept)
         return str(kept)
     config = cell_config(study, cell, seed, where)
@@ -362,7 +379,7 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
     for evaluation in cell.evaluations:
         if not (run / evaluation.file).exists():
             evaluate(seed, evaluation, run, run)
-    keep_cell(run, kept, files, any(e.policy == "cvae" for e in cell.evaluations))
+    keep_cell(run, kept, files)
     return str(kept)
 
 

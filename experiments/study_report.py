@@ -222,11 +222,11 @@ def cells_table(study: Study, kept) -> str:
     for condition, stratum, runs in arms(study, kept):
         mark = f"{len(runs)} (fewer)" if len(runs) < width else str(len(runs))
         line = f"| {study.label(condition)} | {stratum} | {mark} | "
-        line += summarize._spread([final(r) for r in runs.values()], lambda v: f"{v:.2f}") + " |"
+        line += summarize.spread([final(r) for r in runs.values()], lambda v: f"{v:.2f}") + " |"
         for threshold in study.thresholds:
             hits = [summarize.first_reach(r.records, threshold) for r in runs.values()]
             steps = [h[0] for h in hits if h]
-            text = summarize._spread(steps, summarize._steps) if steps else "never"
+            text = summarize.spread(steps, summarize.format_steps) if steps else "never"
             never = sum(h is None for h in hits)
             if steps and never:
                 text += f" ({never} never)"
@@ -235,7 +235,7 @@ def cells_table(study: Study, kept) -> str:
             values = [
                 r.evaluations[file]["success_rate"] for r in runs.values() if file in r.evaluations
             ]
-            line += f" {summarize._spread(values, lambda v: f'{v:.2f}') if values else '-'} |"
+            line += f" {summarize.spread(values, lambda v: f'{v:.2f}') if values else '-'} |"
         lines.append(line)
     return "\n".join(lines)
 
@@ -275,7 +275,7 @@ def figure(study: Study, kept, path: pathlib.Path) -> pathlib.Path:
         ax.set_ylim(-0.02, 1.02)
         ax.set_xlabel("env steps", fontsize=8)
         ax.xaxis.set_major_formatter(
-            matplotlib.ticker.FuncFormatter(lambda v, _: summarize._steps(v) if v else "0")
+            matplotlib.ticker.FuncFormatter(lambda v, _: summarize.format_steps(v) if v else "0")
         )
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[len(strata) :]:
@@ -327,8 +327,8 @@ def time_table(study: Study, kept) -> str:
         reached = [h for h in hits if h]
         missed = len(hits) - len(reached)
         suffix = f" ({missed} not reached)" if missed and reached else ""
-        steps = summarize._spread([h[0] for h in reached], summarize._steps) + suffix
-        minutes = summarize._spread([h[1] for h in reached], lambda v: f"{v:.1f}")
+        steps = summarize.spread([h[0] for h in reached], summarize.format_steps) + suffix
+        minutes = summarize.spread([h[1] for h in reached], lambda v: f"{v:.1f}")
         shares = []
         for part in TIME_PARTS:
             values = [

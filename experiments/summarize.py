@@ -1,4 +1,4 @@
-"""Tables of runs: `python -m experiments.summarize --paths runs/fetch_push/w38_b1024 ...`.
+"""Tables of runs: `python -m experiments.summarize runs/fetch_push/default ...`.
 
 For each path (a run or a folder of seed_* runs): seeds, best and final evaluation success, and
 the environment steps and wall-clock minutes at which the evaluation success first reached each
@@ -12,11 +12,12 @@ import json
 import pathlib
 
 import numpy as np
+import tyro
 
 from experiments import cli
 from experiments.config import run_difference
 from experiments.io import read_metrics
-from experiments.plot import _runs
+from experiments.plot import seed_runs
 
 
 def first_reach(records, threshold: float, key: str = "eval/success_rate"):
@@ -65,13 +66,15 @@ def pace(records) -> float:
     return float(np.median(1e5 * seconds[steps > 0] / steps[steps > 0]))
 
 
-def _steps(value: float) -> str:
+def format_steps(value: float) -> str:
+    """Env steps as "1.33M", "998k" or "2.5k"."""
     if value >= 1e6:
         return f"{value / 1e6:.2f}M"
     return f"{value / 1e3:.0f}k" if value >= 1e4 else f"{value / 1e3:.1f}k"
 
 
-def _spread(values, fmt):
+def spread(values, fmt):
+    """The median of `values` and, for more than one, their [min, max], each through `fmt`."""
     if not values:
         return "not reached"
     values = np.asarray(values, float)
@@ -121,7 +124,7 @@ def summarize(
         ValueError: a seed without evaluations (unless skipped), or none left; runs that are
             not seeds of one run (`check_seeds`).
     """
-    runs = _runs(path)
+    runs = seed_runs(path)
     check_seeds(path, runs)
     per_seed = [read_metrics(run) for run in runs]
     evaluated = [any("eval/success_rate" in record for record in r) for r in per_seed]
@@ -167,16 +170,16 @@ def markdown(rows, thresholds=(0.5, 0.9), seconds: bool = False) -> str:
     lines = [header, rule]
     for row in rows:
         line = (
-            f"| {row['path']} | {row['seeds']} | {_spread(row['best'], lambda v: f'{v:.2f}')} | "
-            f"{_spread(row['final'], lambda v: f'{v:.2f}')} |"
+            f"| {row['path']} | {row['seeds']} | {spread(row['best'], lambda v: f'{v:.2f}')} | "
+            f"{spread(row['final'], lambda v: f'{v:.2f}')} |"
         )
         for threshold in thresholds:
             missed = row[f"missed_{threshold}"]
             suffix = f" ({missed} seed(s) not reached)" if missed else ""
-            steps = _spread(row[f"steps_to_{threshold}"], _steps)
-            clock = _spread(row[f"minutes_to_{threshold}"], lambda v: f"{v * scale:.1f}")
+            steps = spread(row[f"steps_to_{threshold}"], format_steps)
+            clock = spread(row[f"minutes_to_{threshold}"], lambda v: f"{v * scale:.1f}")
             line += f" {steps}{suffix} | {clock} |"
-        line += f" {_spread(row['pace'], lambda v: f'{v:.0f}')} |"
+        line += f" {spread(row['pace'], lambda v: f'{v:.0f}')} |"
         lines.append(line)
     return "\n".join(lines)
 
@@ -185,7 +188,7 @@ def markdown(rows, thresholds=(0.5, 0.9), seconds: bool = False) -> str:
 class SummarizeConfig:
     """Which runs to tabulate."""
 
-    paths: tuple[pathlib.Path, ...]
+    paths: tyro.conf.Positional[tuple[pathlib.Path, ...]]
     """Run directories or folders of seed_* runs; one row each."""
     thresholds: tuple[float, ...] = (0.5, 0.9)
     """Evaluation-success thresholds to time."""

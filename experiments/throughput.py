@@ -39,7 +39,7 @@ class ThroughputConfig:
     """Batch sizes to measure."""
     num_threads: tuple[int, ...] = (1, 2)
     """Thread counts to measure."""
-    steps: int = 250
+    control_steps: int = 250
     """Control steps per single-environment repeat."""
     batched_env_steps: int = 6400
     """Environment steps (num_envs x control steps) per batched repeat, at least one episode."""
@@ -149,7 +149,7 @@ def main(config: ThroughputConfig) -> dict:
     print("|---|---|---|---|---|")
     single_by_task = {}
     for name in config.tasks:
-        row = single_env_rates(name, config.steps, config.repeats)
+        row = single_env_rates(name, config.control_steps, config.repeats)
         single_by_task[name] = row
         results["single"].append(row)
         print(
@@ -165,7 +165,7 @@ def main(config: ThroughputConfig) -> dict:
     )
     print("|---|---|---|---|---|---|---|---|")
     for name in config.batched_tasks:
-        composer_rate = single_by_task.get(name) or single_env_rates(name, config.steps, 3)
+        composer_rate = single_by_task.get(name) or single_env_rates(name, config.control_steps, 3)
         for num_threads in config.num_threads:
             for num_envs in config.num_envs:
                 row = batched_rates(

@@ -1,4 +1,4 @@
-"""Trains DDPG + HER: `python -m experiments.train --task fetch_push --seed 0 ...`.
+"""Trains a learner: `python -m experiments.train --task fetch_push --seed 0 ...`.
 
 Every setting is a flag (`--help` lists them with their help lines); the run is written to
 `runs/<task>/<experiment>/seed_<n>/` (config.json, metrics.jsonl, checkpoints/, plot, video).

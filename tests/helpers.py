@@ -4,10 +4,10 @@ epoch, 16-unit networks, batch 32 (seconds per epoch once compiled)."""
 import dataclasses
 import pathlib
 
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
 from experiments.config import TrainConfig
 
-TINY_AGENT = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000)
+TINY_AGENT = AgentConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000)
 
 
 def tiny_config(run_root: pathlib.Path, **overrides) -> TrainConfig:
@@ -20,7 +20,7 @@ def tiny_config(run_root: pathlib.Path, **overrides) -> TrainConfig:
         cycles_per_epoch=2,
         num_envs=2,
         eval_episodes=2,
-        video=False,
+        video=None,
         agent=TINY_AGENT,
     )
     return dataclasses.replace(config, **overrides)
@@ -37,7 +37,8 @@ def train_flags(config: TrainConfig) -> list[str]:
         f"--num-envs={config.num_envs}",
         f"--num-threads={config.num_threads}",
         f"--eval-episodes={config.eval_episodes}",
-        "--no-video",
+        "--video",
+        "None",
         "--agent.hidden-sizes",
         *[str(size) for size in config.agent.hidden_sizes],
         f"--agent.batch-size={config.agent.batch_size}",

@@ -22,9 +22,9 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from agents import normalization
 from agents.cvae.config import CVAEConfig
 from agents.cvae.learning import CVAE, build_cvae, make_cvae
+from agents.her import normalization
 
 EMBEDDING_DIM = 8
 

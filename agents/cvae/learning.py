@@ -6,6 +6,7 @@ be carried into another (other goal settings, another task with the same sizes).
 """
 
 import dataclasses
+import functools
 import pathlib
 from collections.abc import Callable
 from typing import NamedTuple
@@ -65,26 +66,13 @@ def make_cvae(config: CVAEConfig, condition_dim: int, action_dim: int) -> CVAE:
     def init_params(key):
         return networks.init(key, jnp.zeros((1, condition_dim)), jnp.zeros((1, action_dim)))
 
-    def loss(params, condition, action, weights, key):
-        if config.objective == "iwae":
-            value, log_prob = losses.iwae_loss(
-                params, networks, condition, action, weights, key, config.iwae_samples
-            )
-            return value, {"cvae/log_prob": losses.weighted_mean(log_prob, weights)}
-        value, (log_likelihood, kl) = losses.elbo_loss(
-            params, networks, condition, action, weights, key, config.beta
-        )
-        return value, {
-            "cvae/reconstruction": losses.weighted_mean(log_likelihood, weights),
-            "cvae/kl": losses.weighted_mean(kl, weights),
-        }
-
     def sample(params, condition, key, num_samples: int):
         return losses.sample_actions(params, networks, condition, key, num_samples)
 
     def log_prob(params, condition, action, key):
         return losses.iwae_log_prob(params, networks, condition, action, key, config.iwae_samples)
 
+    loss = functools.partial(losses.cvae_loss, config, networks)
     return build_cvae(config, condition_dim, action_dim, init_params, loss, sample, log_prob)
 
 

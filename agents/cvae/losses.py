@@ -4,6 +4,9 @@ ELBO (Kingma & Welling 2014; conditional form, Sohn et al. 2015):
   log p(a | s, g) >= E_q[log p(a | z, s, g)] - KL(q(z | a, s, g) || p(z | s, g)).
 IWAE (Burda, Grosse & Salakhutdinov 2016): log (1/K) sum_k p(a | z_k) p(z_k) / q(z_k | a),
 z_k ~ q, a tighter bound that rises with K; it also estimates log p(a | s, g).
+KL(pi || p(a | s, g)) of the guidance: DDPG's of pi~ = N(mu, policy_std^2), against a
+moment-matched Gaussian of CVAE samples or by Monte Carlo; SAC's of its own policy by Monte
+Carlo (`sampled_kl`); and the Q-filter that keeps the term where the critic prefers the prior.
 """
 
 import distrax
@@ -38,6 +41,33 @@ def elbo_loss(params, networks, condition, action, weights, key, beta: float = 1
     """
     log_likelihood, kl = elbo_terms(params, networks, condition, action, key)
     return weighted_mean(-log_likelihood + beta * kl, weights), (log_likelihood, kl)
+
+
+def cvae_loss(config, networks, params, condition, action, weights, key):
+    """The CVAE's training loss of `config.objective` and its metrics.
+
+    Args:
+        config: the `CVAEConfig` (`objective`, `beta`, `iwae_samples`).
+        networks: the CVAE's `CVAENetworks`.
+        condition: [B, C]. action: [B, A]. weights: [B] data weights.
+
+    Returns:
+        `(loss, metrics)`: the negative IWAE bound with the weighted mean IWAE estimate of
+        log p(a | s, g) (`cvae/log_prob`), or the negative ELBO with its weighted mean
+        reconstruction log-likelihood and KL (`cvae/reconstruction`, `cvae/kl`).
+    """
+    if config.objective == "iwae":
+        value, log_prob = iwae_loss(
+            params, networks, condition, action, weights, key, config.iwae_samples
+        )
+        return value, {"cvae/log_prob": weighted_mean(log_prob, weights)}
+    value, (log_likelihood, kl) = elbo_loss(
+        params, networks, condition, action, weights, key, config.beta
+    )
+    return value, {
+        "cvae/reconstruction": weighted_mean(log_likelihood, weights),
+        "cvae/kl": weighted_mean(kl, weights),
+    }
 
 
 def iwae_log_prob(params, networks, condition, action, key, num_samples: int):
@@ -107,6 +137,21 @@ def monte_carlo_kl(policy_mean, policy_std, log_prob_fn, key, num_samples: int):
     actions = policy_mean + std * noise  # [M, B, A]
     log_policy = jax.vmap(lambda a: gaussian(policy_mean, std).log_prob(a))(actions)
     log_prior = jax.vmap(log_prob_fn)(actions, keys[1:])
+    return jnp.mean(log_policy - log_prior, axis=0)
+
+
+def sampled_kl(policy, log_prob_fn, key, num_samples: int):
+    """KL(pi || p) per state `[B]` of a distrax policy (SAC's tanh-Gaussian): the mean over
+    `num_samples` reparameterised a_m ~ pi of log pi(a_m | s) - log p(a_m | s, g).
+
+    Args:
+        policy: pi(. | s, g), a distrax distribution of batch shape [B].
+        log_prob_fn: `(actions [B, A], key) -> log p(a | s, g) [B]`, e.g. the IWAE estimate
+            with the CVAE's parameters held fixed.
+    """
+    sample_key, prior_key = jax.random.split(key)
+    actions, log_policy = policy.sample_and_log_prob(seed=sample_key, sample_shape=num_samples)
+    log_prior = jax.vmap(log_prob_fn)(actions, jax.random.split(prior_key, num_samples))
     return jnp.mean(log_policy - log_prior, axis=0)
 
 

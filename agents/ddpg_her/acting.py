@@ -1,14 +1,13 @@
 """Acting for DDPG + HER rollouts: the behaviour policy with its exploration (baselines
 `ddpg.py` `get_actions`, with the CVAE's variance scaling) and the evaluation policy. Pure
 functions of the learner's `Parts` and its `PolicyParams`; jit at the boundary. The CVAE alone
-as a policy is shared by every learner (`agents.learner.cvae_action`)."""
+as a policy is shared by every learner (`agents.her.cvae_policy.cvae_action`)."""
 
 import jax
 import jax.numpy as jnp
 
-from agents.learner import cvae_noise_scale, preprocess, variance_noise_scale
-
-__all__ = ["behaviour_action", "evaluation_action", "explore", "variance_noise_scale"]
+from agents.her.cvae_policy import cvae_noise_scale
+from agents.her.preprocessing import preprocess
 
 
 def explore(key, action, noise_eps, random_eps, max_u: float):

@@ -3,8 +3,8 @@
 `make_learner(config, goal_spec)` returns the `agents.learner.Learner` of DDPG + HER; nothing
 is jitted here (jit at the boundary, `experiments.loop`), so tests run the parts jitted and not.
 One training cycle is `n_batches` x (HER sample from the device-resident replay + SGD step) in
-a `lax.scan`, then one Polyak update of the targets, as in baselines (`agents.learner
-.train_cycle`, shared with SAC + HER).
+a `lax.scan`, then one Polyak update of the targets, as in baselines (`agents.her.training
+.train_cycle`, shared with SAC + HER). `config` is the run's `agents.config.AgentConfig`.
 """
 
 import dataclasses
@@ -14,40 +14,18 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from agents import learner as common
-from agents import normalization
-from agents.cvae import guidance
 from agents.cvae import losses as cvae_losses
 from agents.cvae.fusion import make_run_cvae
 from agents.cvae.learning import CVAE, CVAEState
 from agents.ddpg_her import acting, losses
-from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.networks import Networks, make_networks
-from agents.ddpg_her.replay import ReplayState
-from agents.learner import (
-    Learner,
-    PolicyParams,
-    cvae_condition,
-    normalise,
-    policy_params,
-    preprocess,
-    update_normalizer,
-)
+from agents.her import losses as her_losses
+from agents.her import normalization, training
+from agents.her.cvae_policy import prior_action
+from agents.her.preprocessing import preprocess
+from agents.learner import Learner, bind, policy_params
 from agents.types import Transitions
 from tasks.common.goals import GoalSpec
-
-__all__ = [
-    "Learner",
-    "Parts",
-    "PolicyParams",
-    "TrainingState",
-    "make_learner",
-    "normalise",
-    "policy_params",
-    "preprocess",
-    "cvae_condition",
-    "update_normalizer",
-]
 
 
 class TrainingState(NamedTuple):
@@ -73,18 +51,13 @@ class TrainingState(NamedTuple):
 # |action| above this fraction of max_u counts as saturated (`actor/saturated_fraction`).
 SATURATED = 0.99
 
-# alpha of the KL term (fixed, decayed or tuned): shared with SAC + HER.
-kl_weight = guidance.kl_weight
-tuned_log_alpha = guidance.tuned_log_alpha
-KL_LOG_ALPHA_RANGE = guidance.KL_LOG_ALPHA_RANGE
-
 
 @dataclasses.dataclass(frozen=True)
 class Parts:
-    """What the learner's functions are built from (fixed for a run): its settings, the
-    task's GoalSpec, the networks, the optimisers and the CVAE (or None)."""
+    """What the learner's functions are built from (fixed for a run): its settings (the
+    `AgentConfig`), the task's GoalSpec, the networks, the optimisers and the CVAE (or None)."""
 
-    config: DDPGConfig
+    config: object
     goal_spec: GoalSpec
     networks: Networks
     actor_optimizer: optax.GradientTransformation
@@ -97,7 +70,7 @@ class Parts:
         return self.cvae is not None and self.config.cvae.kl_weight > 0
 
 
-def make_parts(config: DDPGConfig, goal_spec: GoalSpec) -> Parts:
+def make_parts(config, goal_spec: GoalSpec) -> Parts:
     """Builds the networks, optimisers and CVAE of a run."""
     config.validate()
     cvae_config = config.cvae
@@ -136,7 +109,7 @@ def init(parts: Parts, key) -> TrainingState:
         goal_stats=normalization.init_statistics(goal_spec.goal_dim),
         key=state_key,
         steps=jnp.zeros((), jnp.int32),
-        **common.init_cvae_fields(parts, key),
+        **training.init_cvae_fields(parts, key),
     )
 
 
@@ -162,14 +135,11 @@ def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key):
 def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key):
     """`(Q(s, g, a_cvae), Q(s, g, mu(s, g)))` `[B]` of the Q-filter: the critic's rating of
     the CVAE's mean action (of `kl_samples` samples) and of the actor's current action."""
-    config, networks = parts.config, parts.networks
-    prior_samples = parts.cvae.sample(
-        jax.lax.stop_gradient(state.cvae_state.params), condition, key, config.cvae.kl_samples
-    )
-    prior_action = jnp.clip(jnp.mean(prior_samples, axis=0), -config.max_u, config.max_u)
+    networks = parts.networks
+    prior = prior_action(parts, jax.lax.stop_gradient(state.cvae_state.params), condition, key)
     actor_action = networks.actor_apply(state.actor_params, inputs)
     return (
-        networks.critic_apply(state.critic_params, inputs, prior_action),
+        networks.critic_apply(state.critic_params, inputs, prior),
         networks.critic_apply(state.critic_params, inputs, actor_action),
     )
 
@@ -179,7 +149,7 @@ def critic_target(parts: Parts, state: TrainingState, next_inputs, reward):
     networks = parts.networks
     next_action = networks.actor_apply(state.target_actor_params, next_inputs)
     next_q = networks.critic_apply(state.target_critic_params, next_inputs, next_action)
-    return losses.critic_target(reward, next_q, parts.discount, parts.config.clip_return)
+    return her_losses.critic_target(reward, next_q, parts.discount, parts.config.clip_return)
 
 
 def critic_pull(parts: Parts, critic_params, inputs, action):
@@ -243,9 +213,9 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
 
     def critic_loss_fn(critic_params):
         q = networks.critic_apply(critic_params, inputs, batch.action)
-        return losses.critic_loss(q, target), q
+        return her_losses.critic_loss(q, target), q
 
-    guided = common.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
+    guided = training.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
     rows, condition, alpha, q_filter = guided
 
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
@@ -267,8 +237,8 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         actor_opt_state=actor_opt_state,
         steps=state.steps + 1,
     )
-    metrics = common.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
-    state, guidance_metrics = common.guidance_step(
+    metrics = training.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
+    state, guidance_metrics = training.guidance_step(
         parts, state, guided, batch, cvae_weights, cvae_key, kl, kept
     )
     metrics.update(guidance_metrics)
@@ -288,16 +258,6 @@ def target_update(parts: Parts, state: TrainingState) -> TrainingState:
     )
 
 
-def train_cycle(parts: Parts, state: TrainingState, replay: ReplayState):
-    """`n_batches` x (HER sample from the replay + CVAE weights + SGD step) in a `lax.scan`,
-    then one target update.
-
-    Returns:
-        `(state, metrics averaged over the cycle)`.
-    """
-    return common.train_cycle(parts, sgd_step, target_update, state, replay)
-
-
 # Fields of the state that `--init-from` copies: the policy, its critic and the normaliser
 # (the source may have had a CVAE, or none, whatever the new run has).
 POLICY_FIELDS = (
@@ -313,7 +273,7 @@ POLICY_FIELDS = (
 def make_learner(config, goal_spec: GoalSpec) -> Learner:
     """The learner's pure functions for a task's GoalSpec (the top-level functions above,
     bound to this run's `Parts`)."""
-    return common.bind(
+    return bind(
         "ddpg",
         make_parts(config, goal_spec),
         POLICY_FIELDS,

@@ -6,8 +6,6 @@ import haiku as hk
 import jax
 import jax.numpy as jnp
 
-from agents.ddpg_her.config import DDPGConfig
-
 # Xavier/Glorot uniform, as tf.contrib.layers.xavier_initializer in baselines.
 _XAVIER = hk.initializers.VarianceScaling(1.0, "fan_avg", "uniform")
 
@@ -32,8 +30,9 @@ def _mlp(hidden_sizes, output_size):
     )
 
 
-def make_networks(config: DDPGConfig, action_dim: int) -> Networks:
-    """Builds the actor `max_u * tanh(MLP(o, g))` and critic `MLP(o, g, a / max_u)`."""
+def make_networks(config, action_dim: int) -> Networks:
+    """Builds the actor `max_u * tanh(MLP(o, g))` and critic `MLP(o, g, a / max_u)` of the
+    `AgentConfig`'s `hidden_sizes` and `max_u`."""
 
     def actor(inputs):
         return config.max_u * jnp.tanh(_mlp(config.hidden_sizes, action_dim)(inputs))

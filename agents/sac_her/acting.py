@@ -5,7 +5,8 @@ evaluation policy is its mode max_u * tanh(mean)."""
 import jax
 import jax.numpy as jnp
 
-from agents.learner import cvae_noise_scale, preprocess
+from agents.her.cvae_policy import cvae_noise_scale
+from agents.her.preprocessing import preprocess
 
 
 def gaussian(parts, params, observation, goal):

@@ -1,7 +1,7 @@
 """SAC + HER's own settings (`--agent.sac.*`, used with `--learner sac`). Everything else (networks'
 sizes, learning rates, batch, SGD steps per cycle, Polyak, gamma, the HER sampler, the
-normaliser, the CVAE and its guidance) is the shared `agent` settings; README.md here says
-where each value comes from."""
+normaliser, the CVAE and its guidance) is the shared `agent` settings (`agents/config.py`);
+README.md here says where each value comes from."""
 
 import dataclasses
 

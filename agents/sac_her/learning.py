@@ -1,5 +1,5 @@
 """The SAC + HER learner: a TrainingState and pure functions over it, behind the shared
-`agents.learner.Learner` interface.
+`agents.learner.Learner` interface; `config` is the run's `agents.config.AgentConfig`.
 
 Tanh-squashed Gaussian actor, twin critics with the minimum in the target, the entropy
 temperature tuned toward a target entropy, the HER target clipping, the shared normaliser and
@@ -16,13 +16,13 @@ import jax
 import jax.numpy as jnp
 import optax
 
-from agents import learner as common
-from agents import normalization
 from agents.cvae import losses as cvae_losses
 from agents.cvae.fusion import make_run_cvae
 from agents.cvae.learning import CVAE, CVAEState
-from agents.ddpg_her.replay import ReplayState
-from agents.learner import Learner, policy_params, preprocess
+from agents.her import normalization, training
+from agents.her.cvae_policy import prior_action
+from agents.her.preprocessing import preprocess
+from agents.learner import Learner, bind, policy_params
 from agents.sac_her import acting, losses
 from agents.sac_her.networks import Networks, make_networks, policy_distribution
 from agents.types import Transitions
@@ -116,7 +116,7 @@ def init(parts: Parts, key) -> TrainingState:
         goal_stats=normalization.init_statistics(goal_spec.goal_dim),
         key=state_key,
         steps=jnp.zeros((), jnp.int32),
-        **common.init_cvae_fields(parts, key),
+        **training.init_cvae_fields(parts, key),
     )
 
 
@@ -135,27 +135,22 @@ def mode(parts: Parts, actor_params, inputs):
 def policy_kl(parts: Parts, cvae_params, policy, condition, key):
     """KL(pi(. | s, g) || p(. | s, g)) per state `[B]`: Monte Carlo on `kl_samples`
     reparameterised samples of pi, log p from the IWAE bound; the CVAE gets no gradient."""
-    cvae, samples = parts.cvae, parts.config.cvae.kl_samples
+    cvae = parts.cvae
     cvae_params = jax.lax.stop_gradient(cvae_params)
-    sample_key, prior_key = jax.random.split(key)
-    actions, log_policy = policy.sample_and_log_prob(seed=sample_key, sample_shape=samples)
-    prior_keys = jax.random.split(prior_key, samples)
-    log_prior = jax.vmap(lambda a, k: cvae.log_prob(cvae_params, condition, a, k))(
-        actions, prior_keys
-    )
-    return losses.monte_carlo_kl(log_policy, log_prior)
+
+    def log_prob(actions, sample_key):
+        return cvae.log_prob(cvae_params, condition, actions, sample_key)
+
+    return cvae_losses.sampled_kl(policy, log_prob, key, parts.config.cvae.kl_samples)
 
 
 def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key):
     """`(Q(s, g, a_cvae), Q(s, g, mode of pi))` `[B]` of the Q-filter, each the minimum of
     the twin critics; a_cvae is the mean of `kl_samples` CVAE samples."""
-    config, networks = parts.config, parts.networks
-    prior_samples = parts.cvae.sample(
-        jax.lax.stop_gradient(state.cvae_state.params), condition, key, config.cvae.kl_samples
-    )
-    prior_action = jnp.clip(jnp.mean(prior_samples, axis=0), -config.max_u, config.max_u)
+    networks = parts.networks
+    prior = prior_action(parts, jax.lax.stop_gradient(state.cvae_state.params), condition, key)
     actor_action = mode(parts, state.actor_params, inputs)
-    q_prior = networks.critic_apply(state.critic_params, inputs, prior_action)
+    q_prior = networks.critic_apply(state.critic_params, inputs, prior)
     q_actor = networks.critic_apply(state.critic_params, inputs, actor_action)
     return jnp.min(q_prior, axis=0), jnp.min(q_actor, axis=0)
 
@@ -242,7 +237,7 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         q = networks.critic_apply(critic_params, inputs, batch.action)
         return losses.critic_loss(q, target), q
 
-    guided = common.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
+    guided = training.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
     rows, condition, alpha, q_filter = guided
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
         state.critic_params
@@ -274,9 +269,9 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         steps=state.steps + 1,
     )
     state = temperature_step(parts, state, log_prob)
-    metrics = common.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
+    metrics = training.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
     metrics["sac/temperature"], metrics["sac/entropy"] = temperature, -log_prob
-    state, guidance_metrics = common.guidance_step(
+    state, guidance_metrics = training.guidance_step(
         parts, state, guided, batch, cvae_weights, cvae_key, kl, kept
     )
     metrics.update(guidance_metrics)
@@ -293,11 +288,6 @@ def target_update(parts: Parts, state: TrainingState) -> TrainingState:
     )
 
 
-def train_cycle(parts: Parts, state: TrainingState, replay: ReplayState):
-    """The shared cycle: `n_batches` x (HER sample + SGD step), then one target update."""
-    return common.train_cycle(parts, sgd_step, target_update, state, replay)
-
-
 # Fields of the state that `--init-from` copies.
 POLICY_FIELDS = (
     "actor_params",
@@ -312,7 +302,7 @@ POLICY_FIELDS = (
 def make_learner(config, goal_spec: GoalSpec) -> Learner:
     """The learner's pure functions for a task's GoalSpec (the top-level functions above,
     bound to this run's `Parts`)."""
-    return common.bind(
+    return bind(
         "sac",
         make_parts(config, goal_spec),
         POLICY_FIELDS,

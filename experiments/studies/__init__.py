@@ -25,8 +25,12 @@ class Evaluation:
         episodes: evaluation episodes.
         task_settings: run settings that replace the cell's own for the evaluation (e.g.
             `{"goal_setting": None}`: the task's standard goal distribution).
-        policy: "actor" or "cvae" (the CVAE alone as a policy).
+        policy: "actor" (the best policy) or "cvae" (the run's final CVAE alone as a policy:
+            the one a later run carries).
         seed_offset: added to the cell's seed to seed the evaluation's episodes.
+        required: a kept cell without the hand-off this evaluation reads (kept before it was
+            declared) is trained again; when False it is evaluated where its hand-off is kept
+            and left out (a "-" in the report) where not.
     """
 
     file: str
@@ -34,6 +38,7 @@ class Evaluation:
     task_settings: tuple[tuple[str, object], ...] = ()
     policy: Literal["actor", "cvae"] = "actor"
     seed_offset: int = 31_337
+    required: bool = True
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

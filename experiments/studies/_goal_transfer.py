@@ -8,12 +8,18 @@ setting's data and keeps learning (carried from the chain's previous run, never 
 (d) `both`, (b) and (c); (e) `no_her`, DDPG without HER. Setting 0 of (b) is (a)'s run and
 setting 0 of (d) is (c)'s. The last run of each chain is also evaluated on the task's standard
 goal distribution.
+
+Where transfer is lost: every run of (c) and (d) evaluates its CVAE alone as a policy on its own
+setting (`cvae_own.json`) and on the next one, before anything is trained there
+(`cvae_next.json`), and every run of (a) and (b) its policy on the next setting
+(`actor_next.json`): whether the prior acts well on goals it has not seen, beside what the
+carried policy does there.
 """
 
 import dataclasses
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
 from experiments.config import TrainConfig
 from experiments.studies import Cell, Comparison, Evaluation, Study
 
@@ -26,6 +32,7 @@ LABELS = (
     ("no_her", "(e) no HER"),
 )
 STANDARD_EVAL = "standard_eval.json"
+DIAGNOSIS_EPISODES = 100
 COMPARISONS = (
     *(Comparison(condition=c, baseline="scratch") for c in CONDITIONS[1:]),
     Comparison(condition="both", baseline="best_earlier"),
@@ -40,7 +47,7 @@ class Schedule:
     cycles_per_epoch: int
     num_envs: int
     eval_episodes: int
-    agent: DDPGConfig
+    agent: AgentConfig
     """The learner's settings of (a); the other conditions change HER or the CVAE only."""
     guidance: CVAEConfig
     """The CVAE of the guided conditions (its `enabled` and `init_from` are set per cell)."""
@@ -63,7 +70,7 @@ def goal_transfer_study(
         cycles_per_epoch=schedule.cycles_per_epoch,
         num_envs=schedule.num_envs,
         eval_episodes=schedule.eval_episodes,
-        video=False,
+        video=None,
         agent=schedule.agent,
     )
     guided = dataclasses.replace(schedule.guidance, enabled=True, init_from=())
@@ -80,6 +87,38 @@ def goal_transfer_study(
         episodes=5 * schedule.eval_episodes,
         task_settings=(("goal_setting", None),),
     )
+
+    def diagnosis(condition: str, index: int) -> tuple[Evaluation, ...]:
+        """The evaluations of where transfer is lost (the module's docstring)."""
+        upcoming = (("goal_setting", settings[index + 1]),) if index < last else None
+        found = []
+        if condition in ("cvae", "both"):
+            found.append(
+                Evaluation(
+                    file="cvae_own.json", episodes=DIAGNOSIS_EPISODES, policy="cvae", required=False
+                )
+            )
+            if upcoming:
+                found.append(
+                    Evaluation(
+                        file="cvae_next.json",
+                        episodes=DIAGNOSIS_EPISODES,
+                        policy="cvae",
+                        task_settings=upcoming,
+                        required=False,
+                    )
+                )
+        elif condition in ("scratch", "best_earlier") and upcoming:
+            found.append(
+                Evaluation(
+                    file="actor_next.json",
+                    episodes=DIAGNOSIS_EPISODES,
+                    task_settings=upcoming,
+                    required=False,
+                )
+            )
+        return tuple(found)
+
     for index, setting in enumerate(settings):
         for condition in conditions:
             name_k = cell_name(condition, index)
@@ -96,10 +135,11 @@ def goal_transfer_study(
                 cvae_from=earlier[-1:] if condition in ("cvae", "both") else (),
                 condition=condition,
                 stratum=f"{index}_{setting}",
-                evaluations=(standard,) if index == last else (),
+                evaluations=((standard,) if index == last else ()) + diagnosis(condition, index),
             )
             if name_k in cells:  # setting 0 of (b) or (d): the same run, now in two chains
-                cell = dataclasses.replace(cells[name_k], evaluations=cell.evaluations)
+                evaluations = tuple(dict.fromkeys((*cells[name_k].evaluations, *cell.evaluations)))
+                cell = dataclasses.replace(cells[name_k], evaluations=evaluations)
             cells[name_k] = cell
     return Study(
         name=name,

@@ -78,7 +78,7 @@ def point_config(
         stop_at_success=target,
         max_minutes=max_minutes,
         max_env_steps=max_env_steps,
-        video=False,
+        video=None,
         **{**presets.train_settings(recipe), "cycles_per_epoch": cycles},
     ).validate()
 

@@ -2,8 +2,8 @@
 return (`all_weighted`, an IWAE objective) or from the success filter? Variance exploration
 and the KL on each."""
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
 from experiments.config import TrainConfig
 from experiments.studies import Cell
 from experiments.studies._arms import KL, arms_study
@@ -26,8 +26,8 @@ def _reach(cvae: CVAEConfig) -> TrainConfig:
         epochs=10,
         reward_type="dense",
         stop_at_success=0.97,
-        video=False,
-        agent=DDPGConfig(cvae=cvae),
+        video=None,
+        agent=AgentConfig(cvae=cvae),
     )
 
 

@@ -1,8 +1,8 @@
 """Does what was learnt on earlier goal settings of pick-and-place make the next one faster to
 learn, carried as the best earlier policy, as one accumulating CVAE, or both?"""
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
 from experiments.studies._goal_transfer import Schedule, goal_transfer_study
 
 # 16 epochs of 50 cycles of 38 episodes (1.52M steps) a setting, the `fast` recipe's learner
@@ -14,7 +14,7 @@ SCHEDULE = Schedule(
     cycles_per_epoch=50,
     num_envs=38,
     eval_episodes=50,
-    agent=DDPGConfig(hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=40),
+    agent=AgentConfig(hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=40),
     # The KL toward the CVAE (alpha 0.05, moment estimate of 8 samples) with the CVAE's std
     # floored at the policy's own 0.2: the floor 1e-3 saturated the actor toward a strong CVAE.
     guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=0.2),

@@ -1,8 +1,8 @@
 """The goal-transfer grid on reach, the cheap one: does the earlier policy or an accumulating
 CVAE make the next goal setting faster to learn?"""
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
 from experiments.studies._goal_transfer import Schedule, goal_transfer_study
 
 STUDY = goal_transfer_study(
@@ -17,7 +17,7 @@ STUDY = goal_transfer_study(
         cycles_per_epoch=2,
         num_envs=2,
         eval_episodes=20,
-        agent=DDPGConfig(hidden_sizes=(256, 256, 256), batch_size=256, n_batches=40),
+        agent=AgentConfig(hidden_sizes=(256, 256, 256), batch_size=256, n_batches=40),
         # This grid ran before the KL's std floor was raised: 1e-3 and the Q-filter.
         guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=1e-3, q_filter=True),
     ),

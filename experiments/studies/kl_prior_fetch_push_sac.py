@@ -1,8 +1,9 @@
 """SAC + HER with the KL toward a CVAE, learnt from scratch beside it or carried frozen from a
 left-quarter push run, against SAC's vanilla HER (the SAC arm of `learners_fetch_push`)."""
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
+from experiments.config import VIDEO
 from experiments.studies import Cell
 from experiments.studies._arms import KL, arms_study, run
 from experiments.studies.learners_fetch_push import STUDY as LEARNERS
@@ -11,7 +12,7 @@ LEFT_QUARTER = dict(goal_offset=(0.0, 0.075, 0.0), goal_range=0.075)
 SAC_KL = CVAEConfig(enabled=True, batch_size=256, **KL)
 SAC_KL_FROZEN = CVAEConfig(enabled=True, batch_size=256, frozen=True, **KL)
 # SAC + HER on the published recipe, 12 epochs.
-SAC = dict(epochs=12, learner="sac", agent=DDPGConfig(batch_size=1024))
+SAC = dict(epochs=12, learner="sac", agent=AgentConfig(batch_size=1024))
 
 STUDY = arms_study(
     name="kl_prior_fetch_push_sac",
@@ -24,7 +25,7 @@ STUDY = arms_study(
                 "fetch_push",
                 epochs=12,
                 stop_at_success=None,
-                video=True,
+                video=VIDEO,
                 cvae=CVAEConfig(enabled=True),
                 **LEFT_QUARTER,
             ),

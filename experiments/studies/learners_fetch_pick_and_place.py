@@ -1,6 +1,6 @@
 """SAC + HER against DDPG + HER on pick-and-place, the published recipe, 12 epochs."""
 
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
 from experiments.studies import Cell
 from experiments.studies._arms import arms_study, run
 
@@ -16,7 +16,7 @@ STUDY = arms_study(
         Cell(
             name="sac_cvae_vanilla_learners",
             config=run(
-                "fetch_pick_and_place", epochs=12, learner="sac", agent=DDPGConfig(batch_size=1024)
+                "fetch_pick_and_place", epochs=12, learner="sac", agent=AgentConfig(batch_size=1024)
             ),
             condition="sac",
         ),

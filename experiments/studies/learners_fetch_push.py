@@ -1,6 +1,6 @@
 """SAC + HER against DDPG + HER on push, the published recipe, 12 epochs."""
 
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
 from experiments.studies import Cell
 from experiments.studies._arms import arms_study, run
 
@@ -11,7 +11,7 @@ STUDY = arms_study(
         Cell(name="cvae_vanilla", config=run("fetch_push", epochs=12), condition="ddpg"),
         Cell(
             name="sac_cvae_vanilla",
-            config=run("fetch_push", epochs=12, learner="sac", agent=DDPGConfig(batch_size=1024)),
+            config=run("fetch_push", epochs=12, learner="sac", agent=AgentConfig(batch_size=1024)),
             condition="sac",
         ),
     ),

@@ -12,12 +12,12 @@ STUDY = arms_study(
     arms=(
         Cell(
             name="learner_ddpg",
-            config=TrainConfig(task="fetch_reach", epochs=10, video=False),
+            config=TrainConfig(task="fetch_reach", epochs=10, video=None),
             condition="ddpg",
         ),
         Cell(
             name="learner_sac",
-            config=TrainConfig(task="fetch_reach", epochs=10, learner="sac", video=False),
+            config=TrainConfig(task="fetch_reach", epochs=10, learner="sac", video=None),
             condition="sac",
         ),
         sb3_reach("sac"),

@@ -4,7 +4,7 @@ and on a local Ray instance of 2 workers x 1 thread (cell `ray`). `python -m
 experiments.ray_bench` trains both cells, timing each, and keeps the times beside the runs;
 the report shows them, and that the two grids learnt alike."""
 
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
 from experiments.config import TrainConfig
 from experiments.studies import Cell, Comparison, Study
 
@@ -14,8 +14,8 @@ RUN = TrainConfig(
     num_envs=2,
     eval_episodes=10,
     stop_at_success=None,
-    video=False,
-    agent=DDPGConfig(batch_size=256),
+    video=None,
+    agent=AgentConfig(batch_size=256),
 )
 
 STUDY = Study(

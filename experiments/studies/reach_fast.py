@@ -1,7 +1,7 @@
 """The fast recipe on reach (38 episodes a cycle, batch 1024, 128 x 3 networks, one cycle an
 epoch) against the published one and Stable-Baselines3's TQC + HER: who reaches 0.9 sooner?"""
 
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
 from experiments.config import TrainConfig
 from experiments.studies import Cell
 from experiments.studies._arms import arms_study
@@ -13,8 +13,8 @@ FAST = TrainConfig(
     cycles_per_epoch=1,
     num_envs=38,
     eval_episodes=50,
-    video=False,
-    agent=DDPGConfig(hidden_sizes=(128, 128, 128), batch_size=1024),
+    video=None,
+    agent=AgentConfig(hidden_sizes=(128, 128, 128), batch_size=1024),
 )
 
 STUDY = arms_study(
@@ -23,7 +23,7 @@ STUDY = arms_study(
     "than SB3's TQC + HER?",
     arms=(
         Cell(name="reach_fast", config=FAST),
-        Cell(name="reach_default", config=TrainConfig(task="fetch_reach", epochs=10, video=False)),
+        Cell(name="reach_default", config=TrainConfig(task="fetch_reach", epochs=10, video=None)),
         sb3_reach("tqc"),
     ),
     comparisons=(

@@ -1,19 +1,19 @@
 """Does what was learnt rotating a cube make rotating an egg faster to learn, carried as the
 cube's policy, its CVAE, both, or the cube's and the pen's CVAEs fused?"""
 
+from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from agents.ddpg_her.config import DDPGConfig
 from experiments.config import TrainConfig
 from experiments.studies._task_transfer import task_transfer_study
 
 # The hand's `fast` recipe: 38 episodes a cycle, batch 1024, 80 SGD steps, 128 x 3 networks.
-LEARNER = DDPGConfig(hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=80)
+LEARNER = AgentConfig(hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=80)
 SOURCE = dict(
     epochs=13,
     num_envs=38,
     eval_episodes=50,
-    video=False,
-    agent=DDPGConfig(
+    video=None,
+    agent=AgentConfig(
         hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=80, cvae=CVAEConfig(enabled=True)
     ),
 )
@@ -25,7 +25,7 @@ STUDY = task_transfer_study(
     source=TrainConfig(task="hand_block_rotate_z", **SOURCE),
     also_from=(TrainConfig(task="hand_pen_rotate", **SOURCE),),
     target=TrainConfig(
-        task="hand_egg_rotate", epochs=8, num_envs=38, eval_episodes=50, video=False, agent=LEARNER
+        task="hand_egg_rotate", epochs=8, num_envs=38, eval_episodes=50, video=None, agent=LEARNER
     ),
     guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=0.2),
     thresholds=(0.1, 0.2),

@@ -12,7 +12,7 @@ STUDY = task_transfer_study(
     "CVAE, or both make the pen faster to learn?",
     source=TrainConfig(task="hand_block_rotate_xyz", **SOURCE),
     target=TrainConfig(
-        task="hand_pen_rotate", epochs=8, num_envs=38, eval_episodes=50, video=False, agent=LEARNER
+        task="hand_pen_rotate", epochs=8, num_envs=38, eval_episodes=50, video=None, agent=LEARNER
     ),
     guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=0.2),
     thresholds=(0.05, 0.1),

@@ -8,7 +8,7 @@ from experiments import presets
 from experiments.config import TrainConfig
 from experiments.studies import Cell, Study
 
-PROBE = TrainConfig(task="hand_block_rotate_z", epochs=2, video=False)
+PROBE = TrainConfig(task="hand_block_rotate_z", epochs=2, video=None)
 
 
 def probe(preset: str, **agent) -> TrainConfig:

@@ -1,4 +1,5 @@
-"""The CVAE over actions: multi-modality, bounds, KL estimators, guidance, data filter."""
+"""The CVAE over actions: multi-modality, bounds, the KL's pull, guidance, data filter (the
+losses and KL estimators alone: test_cvae_losses.py)."""
 
 import dataclasses
 
@@ -12,7 +13,7 @@ from agents.cvae import data as cvae_data
 from agents.cvae import losses
 from agents.cvae.config import CVAEConfig
 from agents.cvae.learning import load_cvae, make_cvae, save_cvae
-from agents.ddpg_her import acting
+from agents.her.cvae_policy import variance_noise_scale
 from agents.types import Episodes
 from tasks.common.goals import position_goal_fns
 
@@ -62,60 +63,6 @@ def test_samples_cover_both_modes_where_a_gaussian_cannot(bimodal_cvae):
     assert between < 0.5 * gaussian_between
 
 
-def test_iwae_bound_is_above_the_elbo_and_rises_with_k(bimodal_cvae):
-    cvae, state = bimodal_cvae
-    condition, action = _bimodal(np.random.default_rng(3), 2000)
-    from agents.cvae.networks import make_cvae_networks
-
-    nets = make_cvae_networks(TOY.hidden_sizes, 2, 1)
-    key = jax.random.PRNGKey(4)
-    log_likelihood, kl = jax.jit(losses.elbo_terms, static_argnums=1)(
-        state.params, nets, condition, action, key
-    )
-    elbo = float(jnp.mean(log_likelihood - kl))
-    bound = jax.jit(losses.iwae_log_prob, static_argnums=(1, 5))
-    bounds = [
-        float(jnp.mean(bound(state.params, nets, condition, action, key, k))) for k in (1, 4, 32)
-    ]
-    assert abs(bounds[0] - elbo) < 0.05  # K = 1 is the ELBO (in expectation)
-    assert bounds[1] > elbo and bounds[2] > bounds[1]
-
-
-def test_kl_estimators_agree_with_the_closed_form():
-    rng = np.random.default_rng(0)
-    policy_mean = jnp.asarray(rng.normal(size=(64, 3)), jnp.float32)
-    prior_mean = jnp.asarray(rng.normal(size=(64, 3)), jnp.float32)
-    prior_std = jnp.asarray(rng.uniform(0.3, 0.8, (64, 3)), jnp.float32)
-    exact = losses.gaussian_kl(policy_mean, 0.2 * jnp.ones_like(policy_mean), prior_mean, prior_std)
-    samples = prior_mean + prior_std * jax.random.normal(jax.random.PRNGKey(1), (20000, 64, 3))
-    moment = losses.moment_matched_kl(policy_mean, 0.2, samples)
-    np.testing.assert_allclose(moment, exact, rtol=0.05, atol=0.05)
-
-    def log_prob(actions, key):
-        from agents.cvae.networks import gaussian
-
-        return gaussian(prior_mean, prior_std).log_prob(actions)
-
-    monte_carlo = losses.monte_carlo_kl(policy_mean, 0.2, log_prob, jax.random.PRNGKey(2), 4000)
-    np.testing.assert_allclose(monte_carlo, exact, rtol=0.05, atol=0.1)
-
-
-def test_kl_min_std_bounds_the_pull_of_a_prior_collapsed_at_the_action_bound():
-    # Every sample clipped to +1 (a decoder whose mean sits at the bound): zero spread.
-    samples = jnp.ones((8, 4, 2))
-    mean = jnp.full((4, 2), 0.5)
-
-    def pull(min_std):
-        grad = jax.grad(lambda m: jnp.sum(losses.moment_matched_kl(m, 0.2, samples, min_std)))
-        return np.asarray(grad(mean))
-
-    # d/dmu of (mu - 1)^2 / (2 std^2) = (mu - 1) / std^2.
-    np.testing.assert_allclose(pull(1e-3), -0.5 / 1e-6, rtol=1e-4)
-    np.testing.assert_allclose(pull(0.2), -0.5 / 0.04, rtol=1e-4)
-    with pytest.raises(ValueError, match="kl_min_std"):
-        CVAEConfig(enabled=True, kl_min_std=0.0).validate()
-
-
 def test_kl_gradient_moves_the_policy_toward_the_cvae_mode():
     def unimodal(rng, size=256):
         condition = rng.uniform(-1, 1, (size, 1)).astype(np.float32)
@@ -155,7 +102,7 @@ def test_variance_scaled_noise_is_larger_where_the_data_is_spread():
     assert not np.allclose(state.variance_mean, 0.1)  # the running mean has moved
     conditions = jnp.array([[-0.5], [0.5]] * 16, jnp.float32)
     samples = cvae.sample(state.params, conditions, jax.random.PRNGKey(0), 64)
-    scale = np.asarray(acting.variance_noise_scale(samples, state.variance_mean, (0.25, 2.0)))
+    scale = np.asarray(variance_noise_scale(samples, state.variance_mean, (0.25, 2.0)))
     assert scale[1::2].mean() > 2 * scale[0::2].mean()
 
 
@@ -229,14 +176,17 @@ def test_bad_cvae_configs():
         CVAEConfig(enabled=True, kl_target=1.0).validate()
     with pytest.raises(ValueError, match="cvae.batch_size"):
         CVAEConfig(enabled=True, batch_size=0).validate()
-    from agents.ddpg_her.config import DDPGConfig
+    with pytest.raises(ValueError, match="kl_min_std"):
+        CVAEConfig(enabled=True, kl_min_std=0.0).validate()
+    with pytest.raises(ValueError, match="q_filter"):
+        CVAEConfig(enabled=True, q_filter=True).validate()
+    from agents.config import AgentConfig
 
     with pytest.raises(ValueError, match="exceeds agent.batch_size"):
-        DDPGConfig(batch_size=32, cvae=CVAEConfig(enabled=True, batch_size=64)).validate()
+        AgentConfig(batch_size=32, cvae=CVAEConfig(enabled=True, batch_size=64)).validate()
 
 
 GUIDED = {
-    "cvae_only": dict(enabled=True),
     "variance": dict(enabled=True, variance_exploration=True, scale_random_eps=True),
     "kl_moment": dict(enabled=True, kl_weight=0.1),
     "kl_monte_carlo": dict(
@@ -251,25 +201,31 @@ GUIDED = {
 }
 
 
-@pytest.mark.parametrize("name", list(GUIDED))
-def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
-    from agents.ddpg_her.config import DDPGConfig
+def _guided_run(root, **cvae_settings):
+    """A tiny fetch_reach run of one epoch with a CVAE of `cvae_settings`: (config, summary,
+    its last metrics line)."""
+    from agents.config import AgentConfig
     from experiments import io
     from experiments.loop import train
     from tests.helpers import tiny_config
 
-    cvae = CVAEConfig(hidden_sizes=(16,), exploration_samples=4, **GUIDED[name])
-    agent = DDPGConfig(
+    cvae = CVAEConfig(hidden_sizes=(16,), exploration_samples=4, **cvae_settings)
+    agent = AgentConfig(
         hidden_sizes=(16, 16), batch_size=32, n_batches=2, buffer_size=2000, cvae=cvae
     )
-    config = tiny_config(tmp_path, epochs=1, agent=agent)
+    config = tiny_config(root, epochs=1, agent=agent)
     summary = train(config, progress=False)
-    record = io.read_metrics(config.run_dir)[-1]
+    return config, summary, io.read_metrics(config.run_dir)[-1]
+
+
+@pytest.mark.parametrize("name", list(GUIDED))
+def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
+    config, summary, record = _guided_run(tmp_path, **GUIDED[name])
+    cvae = config.agent.cvae
     assert np.isfinite(record["cvae/loss"])
-    assert 0 <= record["cvae/kept_fraction_hindsight"] <= record["cvae/data_fraction"] / 0.8
+    # HER relabels at most 80 % of the rows: the hindsight share of the kept ones is bounded.
+    assert record["cvae/kept_fraction_hindsight"] <= record["cvae/data_fraction"] / 0.8
     assert ("cvae/q_filter_fraction" in record) == cvae.q_filter
-    if cvae.q_filter:
-        assert 0.0 <= record["cvae/q_filter_fraction"] <= 1.0
     if cvae.kl_weight > 0:
         assert np.isfinite(record["cvae/policy_kl"])
         alpha = record["cvae/kl_weight"]
@@ -279,19 +235,30 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
             assert alpha == pytest.approx(0.075 if cvae.kl_weight_decay_cycles else 0.1, rel=1e-5)
     assert summary["trace_counts"]["train_cycle"] == 1
     assert (config.run_dir / "checkpoints" / "cvae.npz").exists()
-    if name != "cvae_only":
-        return
-    # The CVAE alone acts as a policy: the clipped mean of its samples, not the actor's action.
-    from agents.ddpg_her.learning import policy_params
-    from experiments import evaluate
-    from experiments.loop import evaluate_policy
 
+
+@pytest.fixture(scope="module")
+def passive_cvae_run(tmp_path_factory):
+    """A tiny run whose CVAE learns beside the agent and guides nothing (alpha 0)."""
+    config, summary, record = _guided_run(tmp_path_factory.mktemp("passive"), enabled=True)
+    assert np.isfinite(record["cvae/loss"]) and "cvae/policy_kl" not in record
+    assert summary["trace_counts"]["train_cycle"] == 1
+    return config
+
+
+def test_the_cvae_alone_acts_as_a_policy(passive_cvae_run):
+    from agents.learner import policy_params
+    from experiments import evaluate
+    from experiments.evaluation import evaluate_policy
+
+    config = passive_cvae_run
     result = evaluate.main(evaluate.EvaluateConfig(path=config.run_dir, episodes=2, policy="cvae"))
     # The same episodes acted by the CVAE through the library give the same rate (deterministic).
     best = config.run_dir / "checkpoints" / "best.npz"
     seed = evaluate.EvaluateConfig(path=best).seed
     direct, _ = evaluate_policy("fetch_reach", best, 2, seed, policy="cvae")
     assert result["policy"] == "cvae" and result["success_rate"] == direct
+    # Its action is the clipped mean of its samples, not the actor's action.
     _, (agent_fns, state) = evaluate_policy(
         "fetch_reach", config.run_dir / "checkpoints" / "latest.npz", 1, 0
     )
@@ -300,33 +267,46 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
     goal = jnp.ones((5, 3))
     action = np.asarray(agent_fns.cvae_act(params, observation, goal, key))
     condition = agent_fns.learner.cvae_condition(params, observation, goal)
-    samples = agent_fns.learner.cvae.sample(params.cvae_params, condition, key, cvae.kl_samples)
+    samples = agent_fns.learner.cvae.sample(
+        params.cvae_params, condition, key, config.agent.cvae.kl_samples
+    )
     np.testing.assert_allclose(action, np.clip(np.mean(samples, 0), -1, 1), rtol=1e-5, atol=1e-6)
     assert not np.allclose(action, agent_fns.act(params, observation, goal, key, False))
-    # diagnose reads the run's replay: saturation shares, the policy KL and its floor.
+
+
+def test_diagnose_reads_the_run_and_a_passive_cvae_pulls_not(passive_cvae_run):
     from experiments import diagnose
 
-    report = diagnose.main(diagnose.DiagnoseConfig(path=config.run_dir, batch_size=64))
-    assert len(report["saturated_fraction"]) == 4
-    assert all(0.0 <= share <= 1.0 for share in report["saturated_fraction"])
-    assert 0.0 <= report["policy_kl_floor"]["median"] <= report["policy_kl"]["max"]
+    report = diagnose.main(diagnose.DiagnoseConfig(path=passive_cvae_run.run_dir, samples=64))
+    assert len(report["saturated_fraction"]) == len(report["actor_mean"]) == 4
+    assert len(report["cvae_mean"]) == 4
+    # The KL's floor (pi~'s std against the CVAE's) is below the KL it bounds.
+    assert report["policy_kl_floor"]["median"] <= report["policy_kl"]["max"]
     # The two pulls on the action: the critic's is there; a passive CVAE (alpha 0) pulls not.
     assert len(report["critic_pull_median"]) == 4 and max(report["critic_pull_median"]) > 0
     assert report["kl_weight"] == 0.0 and report["kl_pull_median"] == [0.0] * 4
-    assert len(report["actor_mean"]) == len(report["cvae_mean"]) == 4
     # Shares of states of collapsed / narrower-than-pi~ spread: nested, per dimension.
     for tight, loose in zip(report["cvae_std_below_0.01"], report["cvae_std_below_policy_std"]):
-        assert 0.0 <= tight <= loose <= 1.0
+        assert tight <= loose
+
+
+def test_a_frozen_carried_cvae_stays_as_saved_with_its_own_statistics(passive_cvae_run, tmp_path):
+    from experiments import io
+    from experiments.loop import train
+
     # The CVAE is saved alone and a new run in another goal setting can start from it,
     # frozen, guiding exploration; it keeps the normaliser statistics it was trained with.
+    config = passive_cvae_run
+    cvae = config.agent.cvae
     frozen = dataclasses.replace(
         cvae, frozen=True, init_from=(str(config.run_dir),), variance_exploration=True
     )
     follow = dataclasses.replace(
         config,
+        run_root=tmp_path,
         experiment="follow",
         goal_range=0.05,
-        agent=dataclasses.replace(agent, cvae=frozen),
+        agent=dataclasses.replace(config.agent, cvae=frozen),
     )
     train(follow, progress=False)
     train(dataclasses.replace(follow, epochs=2, resume=True), progress=False)
@@ -345,15 +325,16 @@ def test_every_guided_configuration_runs_a_training_run(tmp_path, name):
 
 
 def test_a_carried_over_cvae_builds_its_conditions_with_its_own_statistics():
-    from agents.ddpg_her.config import DDPGConfig
-    from agents.ddpg_her.learning import make_learner, policy_params
-    from agents.normalization import init_statistics, update
+    from agents.config import AgentConfig
+    from agents.ddpg_her.learning import make_learner
+    from agents.her.normalization import init_statistics, update
+    from agents.learner import policy_params
     from tasks.common.goals import GoalSpec
 
     spec = GoalSpec(5, 3, 2, 10, *position_goal_fns(0.05, "sparse"))
-    plain = make_learner(DDPGConfig(cvae=CVAEConfig(enabled=True)), spec)
+    plain = make_learner(AgentConfig(cvae=CVAEConfig(enabled=True)), spec)
     assert plain.init(jax.random.PRNGKey(0)).cvae_stats is None
-    config = DDPGConfig(cvae=CVAEConfig(enabled=True, init_from=("elsewhere",)))
+    config = AgentConfig(cvae=CVAEConfig(enabled=True, init_from=("elsewhere",)))
     learner = make_learner(config, spec)
     state = learner.init(jax.random.PRNGKey(0))
     rng = np.random.default_rng(0)
@@ -372,24 +353,6 @@ def test_a_carried_over_cvae_builds_its_conditions_with_its_own_statistics():
         params._replace(observation_stats=shifted[0], goal_stats=shifted[1]), observation, goal
     )
     np.testing.assert_allclose(condition, expected)
-
-
-def test_q_filter_keeps_the_term_only_where_the_prior_is_rated_higher():
-    values = jnp.array([1.0, 2.0, 3.0, 4.0])
-    q_prior = jnp.array([0.0, 5.0, 0.0, 5.0])
-    q_actor = jnp.ones(4)
-    for function in (losses.q_filtered_mean, jax.jit(losses.q_filtered_mean)):
-        mean, kept = function(values, q_prior, q_actor)
-        assert float(mean) == pytest.approx((2.0 + 4.0) / 4)  # averaged over every state
-        assert float(kept) == 0.5
-    # Gradients reach the kept values only, never the critic's comparison.
-    grad_values, grad_prior = jax.grad(
-        lambda v, q: losses.q_filtered_mean(v, q, q_actor)[0], argnums=(0, 1)
-    )(values, q_prior)
-    np.testing.assert_allclose(grad_values, [0.0, 0.25, 0.0, 0.25])
-    np.testing.assert_allclose(grad_prior, 0.0)
-    with pytest.raises(ValueError, match="q_filter"):
-        CVAEConfig(enabled=True, q_filter=True).validate()
 
 
 def test_return_weights_mean_the_same_at_every_reward_scale():

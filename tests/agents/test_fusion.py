@@ -10,7 +10,7 @@ import pytest
 from agents.cvae import fusion
 from agents.cvae.config import CVAEConfig
 from agents.cvae.learning import make_cvae
-from agents.normalization import RunningStatistics
+from agents.her.normalization import RunningStatistics
 
 TOY = CVAEConfig(enabled=True, hidden_sizes=(64, 64), latent_dim=2)
 N = 1000.0

@@ -5,8 +5,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from agents.ddpg_her import her
-from agents.ddpg_her import replay as replay_lib
+from agents.her import replay as replay_lib
+from agents.her import sampling
 from agents.types import Episodes
 from tasks.common.goals import position_goal_fns
 
@@ -33,7 +33,7 @@ def _replay(num_episodes=6, seed=0):
 def test_future_indices_fraction_and_rewards(jit):
     replay, _ = _replay()
     reward_fn, _ = position_goal_fns(0.05, "sparse")
-    sample = her.sample_transitions
+    sample = sampling.sample_transitions
     if jit:
         sample = jax.jit(sample, static_argnums=(2, 3, 4, 5))
     batch = sample(jax.random.PRNGKey(0), replay, 20000, "future", 0.8, reward_fn)
@@ -60,13 +60,13 @@ def test_final_episode_and_none_strategies():
     replay, _ = _replay()
     reward_fn, _ = position_goal_fns(0.05, "sparse")
     key = jax.random.PRNGKey(1)
-    final = her.sample_transitions(key, replay, 4000, "final", 0.8, reward_fn)
+    final = sampling.sample_transitions(key, replay, 4000, "final", 0.8, reward_fn)
     relabelled = np.asarray(final.relabelled)
     assert np.all(np.asarray(final.goal)[relabelled, 1] == T)
-    episode = her.sample_transitions(key, replay, 4000, "episode", 0.8, reward_fn)
+    episode = sampling.sample_transitions(key, replay, 4000, "episode", 0.8, reward_fn)
     steps = np.asarray(episode.goal)[np.asarray(episode.relabelled), 1]
     assert steps.min() == 0 and steps.max() == T
-    none = her.sample_transitions(key, replay, 4000, "none", 0.8, reward_fn)
+    none = sampling.sample_transitions(key, replay, 4000, "none", 0.8, reward_fn)
     assert not np.asarray(none.relabelled).any()
     np.testing.assert_array_equal(np.asarray(none.goal), -7.0)
 
@@ -74,7 +74,9 @@ def test_final_episode_and_none_strategies():
 def test_samples_only_stored_episodes_and_ring_overwrites():
     replay, episodes = _replay(num_episodes=6)
     reward_fn, _ = position_goal_fns(0.05, "sparse")
-    batch = her.sample_transitions(jax.random.PRNGKey(2), replay, 5000, "future", 0.8, reward_fn)
+    batch = sampling.sample_transitions(
+        jax.random.PRNGKey(2), replay, 5000, "future", 0.8, reward_fn
+    )
     assert np.asarray(batch.achieved_goal)[:, 0].max() < 6
     replay = replay_lib.add(replay, jax.tree.map(lambda x: x[:5], episodes))  # 11 > capacity 10
     assert int(replay.size) == 10 and int(replay.insert_index) == 1
@@ -84,4 +86,4 @@ def test_samples_only_stored_episodes_and_ring_overwrites():
 def test_unknown_strategy():
     replay, _ = _replay()
     with pytest.raises(ValueError, match="strategy"):
-        her.sample_transitions(jax.random.PRNGKey(0), replay, 8, "later", 0.8, jnp.subtract)
+        sampling.sample_transitions(jax.random.PRNGKey(0), replay, 8, "later", 0.8, jnp.subtract)

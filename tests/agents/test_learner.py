@@ -7,17 +7,21 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from agents import normalization
+from agents.config import AgentConfig
+from agents.cvae import guidance
 from agents.ddpg_her import acting, losses
-from agents.ddpg_her import replay as replay_lib
-from agents.ddpg_her.config import DDPGConfig
 from agents.ddpg_her.learning import make_learner
+from agents.her import losses as her_losses
+from agents.her import normalization
+from agents.her import replay as replay_lib
+from agents.her.preprocessing import cvae_condition, preprocess
+from agents.learner import policy_params
 from agents.types import Episodes, Transitions
 from tasks.common.goals import GoalSpec, position_goal_fns
 
 REWARD_FN, SUCCESS_FN = position_goal_fns(0.05, "sparse")
 SPEC = GoalSpec(6, 3, 4, 50, REWARD_FN, SUCCESS_FN)
-TINY = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=3, buffer_size=5000)
+TINY = AgentConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=3, buffer_size=5000)
 
 
 def test_normalizer_matches_numpy():
@@ -42,17 +46,19 @@ def test_normalizer_matches_numpy():
 def test_critic_target_and_loss_by_hand():
     reward = jnp.array([-1.0, 0.0, -1.0])
     next_q = jnp.array([-10.0, 5.0, -100.0])
-    target = losses.critic_target(reward, next_q, 0.98, clip_return=True)
+    target = her_losses.critic_target(reward, next_q, 0.98, clip_return=True)
     # -1 - 9.8 = -10.8; 0 + 4.9 clipped to 0; -1 - 98 = -99 clipped to -50.
     np.testing.assert_allclose(target, [-10.8, 0.0, -50.0], rtol=1e-6)
-    unclipped = losses.critic_target(reward, next_q, 0.98, clip_return=False)
+    unclipped = her_losses.critic_target(reward, next_q, 0.98, clip_return=False)
     np.testing.assert_allclose(unclipped, [-10.8, 4.9, -99.0], rtol=1e-6)
     q = jnp.array([-10.0, 1.0, -49.0])
     expected = np.mean(np.square(np.array([-10.8, 0.0, -50.0]) - np.array([-10.0, 1.0, -49.0])))
-    assert float(losses.critic_loss(q, target)) == pytest.approx(expected, rel=1e-6)
-    assert float(jax.jit(losses.critic_loss)(q, target)) == pytest.approx(expected, rel=1e-6)
+    assert float(her_losses.critic_loss(q, target)) == pytest.approx(expected, rel=1e-6)
+    assert float(jax.jit(her_losses.critic_loss)(q, target)) == pytest.approx(expected, rel=1e-6)
     # No gradient flows into the target.
-    grad = jax.grad(lambda nq: losses.critic_loss(q, losses.critic_target(reward, nq, 0.98, True)))
+    grad = jax.grad(
+        lambda nq: her_losses.critic_loss(q, her_losses.critic_target(reward, nq, 0.98, True))
+    )
     np.testing.assert_array_equal(grad(next_q), 0.0)
 
 
@@ -104,7 +110,7 @@ def test_sgd_step_same_jitted_and_not_and_polyak_step_is_exact():
 
 
 def test_train_cycle_compiles_once_and_learns_a_fixed_batch():
-    from experiments.loop import Agent
+    from experiments.agent import Agent
 
     agent = Agent(TINY, SPEC)
     state = agent.learner.init(jax.random.PRNGKey(0))
@@ -153,7 +159,7 @@ def test_exploration_noise_and_random_actions():
 )
 def test_bad_agent_configs(bad, match):
     with pytest.raises(ValueError, match=match):
-        DDPGConfig(**bad).validate()
+        AgentConfig(**bad).validate()
 
 
 def _episodes(rng, count=4):
@@ -182,8 +188,6 @@ def test_cycle_normalizer_policy_and_exploration_jitted_and_not():
     )
     state = learner.update_normalizer(state, episodes)
     _close_trees(learner.train_cycle(state, replay), jax.jit(learner.train_cycle)(state, replay))
-    from agents.ddpg_her.learning import policy_params
-
     observation, goal = episodes.observation[:, 0], episodes.desired_goal[:, 0]
     params = policy_params(state)
     _close_trees(
@@ -221,7 +225,6 @@ def test_checkpoint_round_trip_is_exact(tmp_path):
 @pytest.mark.parametrize("target, rises", [(0.0, True), (1e3, False)])
 def test_tuned_kl_weight_moves_toward_its_target_and_stays_in_range(target, rises):
     from agents.cvae.config import CVAEConfig
-    from agents.ddpg_her.learning import KL_LOG_ALPHA_RANGE, kl_weight
 
     cvae = CVAEConfig(
         enabled=True, hidden_sizes=(16,), kl_weight=0.05, kl_samples=4, kl_target=target
@@ -231,16 +234,16 @@ def test_tuned_kl_weight_moves_toward_its_target_and_stays_in_range(target, rise
     episodes = _episodes(np.random.default_rng(2))
     replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
     state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
-    start = float(kl_weight(config, state))
+    start = float(guidance.kl_weight(config, state))
     cycle = jax.jit(learner.train_cycle)
     for _ in range(20):
         state, metrics = cycle(state, replay)
-    alpha = float(kl_weight(config, state))
+    alpha = float(guidance.kl_weight(config, state))
     assert np.isclose(start, 0.05)
     # The KL is positive, so a target of 0 raises alpha and a target of 1000 lowers it; with
     # the (large) step size the clip of the range is reached and holds.
     assert (alpha > start) if rises else (alpha < start)
-    low, high = np.exp(KL_LOG_ALPHA_RANGE)
+    low, high = np.exp(guidance.KL_LOG_ALPHA_RANGE)
     assert low * 0.999 <= alpha <= high * 1.001
     assert np.isclose(alpha, high if rises else low, rtol=1e-3)
     assert np.isfinite(float(metrics["loss/actor"]))
@@ -278,9 +281,9 @@ def _guided_parts_and_state(**cvae_settings):
     parts = learning.make_parts(dataclasses.replace(TINY, cvae=cvae), SPEC)
     state = learning.init(parts, jax.random.PRNGKey(0))
     batch = _transitions(np.random.default_rng(1))
-    params = learning.policy_params(state)
-    inputs = learning.preprocess(parts, params, batch.observation, batch.goal)
-    condition = learning.cvae_condition(parts, params, batch.observation, batch.goal)
+    params = policy_params(state)
+    inputs = preprocess(parts, params, batch.observation, batch.goal)
+    condition = cvae_condition(parts, params, batch.observation, batch.goal)
     return learning, parts, state, batch, inputs, condition
 
 
@@ -324,9 +327,7 @@ def test_the_learner_parts_run_alone_jitted_and_not():
     learning, parts, state, batch, inputs, condition = _guided_parts_and_state(
         q_filter=True, kl_target=1.0
     )
-    next_inputs = learning.preprocess(
-        parts, learning.policy_params(state), batch.next_observation, batch.goal
-    )
+    next_inputs = preprocess(parts, policy_params(state), batch.next_observation, batch.goal)
     target = learning.critic_target(parts, state, next_inputs, batch.reward)
     clip = -1.0 / (1.0 - parts.discount)
     assert target.shape == (32,) and float(target.min()) >= clip and float(target.max()) <= 0
@@ -340,15 +341,22 @@ def test_the_learner_parts_run_alone_jitted_and_not():
     )
     assert q_prior.shape == q_actor.shape == (32,)
     # alpha's tuning: up while the KL exceeds its target, down below, inside its range.
-    up = learning.tuned_log_alpha(jnp.zeros(()), 3.0, 1.0, 0.1)
-    down = learning.tuned_log_alpha(jnp.zeros(()), 0.0, 1.0, 0.1)
+    up = guidance.tuned_log_alpha(jnp.zeros(()), 3.0, 1.0, 0.1)
+    down = guidance.tuned_log_alpha(jnp.zeros(()), 0.0, 1.0, 0.1)
     assert float(up) == pytest.approx(0.2) and float(down) == pytest.approx(-0.1)
-    assert float(learning.tuned_log_alpha(jnp.zeros(()), 1e9, 0.0, 1.0)) == pytest.approx(
-        learning.KL_LOG_ALPHA_RANGE[1]
+    assert float(guidance.tuned_log_alpha(jnp.zeros(()), 1e9, 0.0, 1.0)) == pytest.approx(
+        guidance.KL_LOG_ALPHA_RANGE[1]
     )
     stepped, metrics = learning.sgd_step(parts, state, batch)
     jitted, jit_metrics = jax.jit(learning.sgd_step, static_argnums=0)(parts, state, batch)
     for a, b in zip(jax.tree.leaves(stepped), jax.tree.leaves(jitted)):
         np.testing.assert_allclose(a, b, rtol=2e-4, atol=2e-5)
-    assert 0.0 <= float(metrics["cvae/q_filter_fraction"]) <= 1.0
+    # The Q-filter's share is that of the states where the critic rates the prior's action
+    # above the actor's, with the key the step draws the prior's samples from.
+    kl_key = jax.random.split(state.key, 3)[2]
+    q_prior, q_actor = learning.q_filter_values(
+        parts, state, inputs, condition, jax.random.fold_in(kl_key, 1)
+    )
+    share = float(np.mean(np.asarray(q_prior) > np.asarray(q_actor)))
+    assert float(metrics["cvae/q_filter_fraction"]) == pytest.approx(share, abs=1e-6)
     assert float(stepped.kl_log_alpha) != float(state.kl_log_alpha)

@@ -1,23 +1,23 @@
-"""SAC + HER pieces: its losses by hand, the entropy temperature, the KL estimate against the
-closed form, the Q-filter, and every part jitted and not."""
+"""SAC + HER pieces: its losses by hand, the entropy temperature, the KL in the actor's loss,
+the Q-filter, and every part jitted and not (the KL estimators alone: test_cvae_losses.py)."""
 
 import dataclasses
 
-import distrax
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from agents import learner as common
-from agents.ddpg_her import replay as replay_lib
-from agents.ddpg_her.config import DDPGConfig
-from agents.learner import make_learner, policy_params
+from agents.config import AgentConfig
+from agents.her import replay as replay_lib
+from agents.her.preprocessing import cvae_condition, preprocess
+from agents.learner import policy_params
+from agents.registry import make_learner
 from agents.sac_her import learning, losses
 from agents.sac_her.config import SACConfig
 from tests.agents.test_learner import SPEC, _close_trees, _episodes, _transitions
 
-TINY = DDPGConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=3, buffer_size=5000)
+TINY = AgentConfig(hidden_sizes=(16, 16), batch_size=32, n_batches=3, buffer_size=5000)
 
 
 def test_soft_target_takes_the_smaller_critic_and_the_entropy_then_clips():
@@ -61,25 +61,6 @@ def test_the_temperature_moves_toward_its_target_entropy(target_entropy, rises):
     assert float(jnp.exp(state.log_temperature)) == pytest.approx(temperature, rel=1e-6)
 
 
-def test_the_monte_carlo_kl_matches_the_closed_form_on_gaussians():
-    key_policy, key_sample = jax.random.split(jax.random.PRNGKey(0))
-    mean_p = jax.random.normal(key_policy, (8, 3))
-    std_p = jnp.full((8, 3), 0.3)
-    mean_q, std_q = jnp.zeros((8, 3)), jnp.full((8, 3), 0.5)
-    policy = distrax.MultivariateNormalDiag(mean_p, std_p)
-    prior = distrax.MultivariateNormalDiag(mean_q, std_q)
-    samples, log_policy = policy.sample_and_log_prob(seed=key_sample, sample_shape=20_000)
-    estimate = losses.monte_carlo_kl(log_policy, prior.log_prob(samples))
-    np.testing.assert_allclose(estimate, policy.kl_divergence(prior), rtol=0.03, atol=0.02)
-    # The DDPG learner's estimator (pi~ = N(mu, std^2) against a log-density) agrees too.
-    from agents.cvae import losses as cvae_losses
-
-    ddpg_estimate = cvae_losses.monte_carlo_kl(
-        mean_p, 0.3, lambda a, _: prior.log_prob(a), key_sample, 20_000
-    )
-    np.testing.assert_allclose(ddpg_estimate, policy.kl_divergence(prior), rtol=0.03, atol=0.02)
-
-
 def _guided(**cvae_settings):
     from agents.cvae.config import CVAEConfig
 
@@ -95,8 +76,8 @@ def _guided(**cvae_settings):
     state = learning.init(parts, jax.random.PRNGKey(0))
     batch = _transitions(np.random.default_rng(1))
     params = policy_params(state)
-    inputs = common.preprocess(parts, params, batch.observation, batch.goal)
-    condition = common.cvae_condition(parts, params, batch.observation, batch.goal)
+    inputs = preprocess(parts, params, batch.observation, batch.goal)
+    condition = cvae_condition(parts, params, batch.observation, batch.goal)
     return parts, state, batch, inputs, condition
 
 
@@ -135,7 +116,16 @@ def test_the_sac_parts_agree_jitted_and_not():
     _close_trees(eager_state, jit_state)
     for key in ("loss/critic", "loss/actor", "sac/entropy", "cvae/policy_kl"):
         assert float(eager_metrics[key]) == pytest.approx(float(jit_metrics[key]), rel=1e-4)
-    assert 0.0 <= float(eager_metrics["cvae/q_filter_fraction"]) <= 1.0
+    # The Q-filter's share: states where the twin critics' minimum rates the prior's action
+    # above the policy's mode, with the key the step draws the prior's samples from.
+    from agents.sac_her import learning
+
+    kl_key = jax.random.split(state.key, 5)[2]
+    q_prior, q_actor = learning.q_filter_values(
+        parts, state, inputs, condition, jax.random.fold_in(kl_key, 1)
+    )
+    share = float(np.mean(np.asarray(q_prior) > np.asarray(q_actor)))
+    assert float(eager_metrics["cvae/q_filter_fraction"]) == pytest.approx(share, abs=1e-6)
     assert int(eager_state.steps) == 1
     # Polyak on the target critics, exactly; SAC keeps no target actor.
     updated = learner.target_update(eager_state)

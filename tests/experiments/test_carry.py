@@ -8,9 +8,11 @@ import pytest
 
 import tasks
 from agents.cvae.config import CVAEConfig
-from agents.normalization import mean_std
+from agents.her.normalization import mean_std
 from experiments import io
-from experiments.loop import Agent, load_cvae_into, load_policy_into, train
+from experiments.agent import Agent
+from experiments.loop import train
+from experiments.transfer import load_cvae_into, load_policy_into
 from tests.helpers import TINY_AGENT, tiny_config
 
 GUIDED = dataclasses.replace(TINY_AGENT, cvae=CVAEConfig(enabled=True, hidden_sizes=(16, 16)))

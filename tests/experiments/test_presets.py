@@ -14,7 +14,7 @@ from experiments.config import TrainConfig
 def test_each_preset_builds_a_valid_config_and_trains_fetch_reach(tmp_path, name):
     recipe = presets.get(name)
     args = ["--preset", name, "--run-root", str(tmp_path), "--epochs", "1"]
-    args += ["--cycles-per-epoch", "1", "--eval-episodes", "2", "--no-video"]
+    args += ["--cycles-per-epoch", "1", "--eval-episodes", "2", "--video", "None"]
     summary = cli.run(train_module.main, TrainConfig, args)
     saved = json.loads((tmp_path / "fetch_reach/default/seed_0/config.json").read_text())
     # The preset's values, except where a flag said otherwise.

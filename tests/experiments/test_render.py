@@ -8,7 +8,7 @@ from experiments import render
 def test_render_writes_video_and_frame(tmp_path):
     out = tmp_path / "reach.mp4"
     config = render.RenderConfig(
-        task="fetch_reach", policy="scripted", out=out, episodes=1, width=160, height=120
+        task="fetch_reach", policy="scripted", video=out, video_episodes=1, width=160, height=120
     )
     render.main(config)
     frames = [frame for frame in imageio.get_reader(out)]  # len() is inf for MP4
@@ -20,7 +20,7 @@ def test_render_writes_video_and_frame(tmp_path):
 
 def test_goal_marker_is_visible():
     config = render.RenderConfig(
-        task="fetch_push", policy="zero", episodes=1, camera="top", width=240, height=240
+        task="fetch_push", policy="zero", video_episodes=1, camera="top", width=240, height=240
     )
     frames, _ = render.render_episodes(config)
     frame = frames[0].astype(int)
@@ -32,8 +32,8 @@ def test_bad_render_settings():
     import pytest
 
     with pytest.raises(ValueError):
-        render.render_episodes(render.RenderConfig(task="fetch_reach", episodes=0))
+        render.render_episodes(render.RenderConfig(task="fetch_reach", video_episodes=0))
     with pytest.raises(ValueError, match="fetch_reach"):
-        render.render_episodes(render.RenderConfig(task="fetch_rech", episodes=1))
+        render.render_episodes(render.RenderConfig(task="fetch_rech", video_episodes=1))
     with pytest.raises(ValueError, match="too small"):
         render.render_episodes(render.RenderConfig(task="fetch_reach", width=8, height=8))

@@ -260,3 +260,35 @@ def test_a_report_rebuild_is_byte_identical_and_keeps_the_discussion(tmp_path, m
     assert "Our reading: x is better." in second
     assert second == first.replace("(none yet)", "Our reading: x is better.")
     assert (docs / "synthetic" / "curves.png").read_bytes() == image
+
+
+def test_an_optional_evaluation_is_made_where_its_hand_off_is_kept_and_never_retrains(
+    finished, tmp_path
+):
+    from experiments.evaluation import evaluate_cvae
+
+    toy, where = finished
+    clone = study.Where(tmp_path / "runs", tmp_path / "results")
+    shutil.copytree(where.results, clone.results)
+    own = Evaluation(file="cvae_own.json", episodes=2, policy="cvae", required=False)
+    cells = tuple(
+        dataclasses.replace(c, evaluations=(*c.evaluations, own)) if c.condition == "cvae" else c
+        for c in toy.cells
+    )
+    changed = dataclasses.replace(toy, cells=cells)
+    steps = {s.key: s for s in study.plan(changed, (0,), clone)}
+    # cvae/0 kept its CVAE (cvae/1 carries it): evaluated; cvae/1 kept none: left as it is.
+    assert (steps["cvae/0/seed_0"].action, steps["cvae/0/seed_0"].why) == (
+        "evaluate",
+        "cvae_own.json",
+    )
+    assert steps["cvae/1/seed_0"].action == "kept"
+    study.run(changed, (0,), clone, grid.RayOptions())
+    kept = _kept(clone, changed, "cvae/0")
+    record = json.loads((kept / "cvae_own.json").read_text())
+    assert not (clone.run_root / "toy").exists()  # nothing trained
+    assert not (_kept(clone, changed, "cvae/1") / "cvae_own.json").exists()
+    # The kept CVAE alone acted, on the cell's seed's episodes.
+    config = json.loads((kept / "config.json").read_text())
+    direct = evaluate_cvae(config, kept / study.CVAE, 2, own.seed_offset)
+    assert record == {"episodes": 2, "success_rate": direct}

@@ -11,7 +11,7 @@ def test_throughput_smoke(tmp_path):
         batched_tasks=("fetch_reach",),
         num_envs=(2,),
         num_threads=(1,),
-        steps=20,
+        control_steps=20,
         batched_env_steps=100,
         repeats=1,
         out=tmp_path / "t.json",
@@ -23,10 +23,18 @@ def test_throughput_smoke(tmp_path):
 
 
 def test_learner_flops_count_the_cvae_and_shrink_with_its_batch():
+    import dataclasses
+
     from experiments import learner_throughput
 
+    agent = learner_throughput.LearnerThroughputConfig().agent
+
+    def flops_of(variant, rows):
+        config = dataclasses.replace(agent, cvae=dataclasses.replace(agent.cvae, batch_size=rows))
+        return learner_throughput.measure(config, 256, 0, variant)["flops_per_step"]
+
     flops = {
-        (variant, rows): learner_throughput.measure(256, 0, variant, rows)["flops_per_step"]
+        (variant, rows): flops_of(variant, rows)
         for variant, rows in [("vanilla", None), ("cvae", None), ("kl", None), ("kl", 64)]
     }
     assert flops["vanilla", None] < flops["kl", 64] < flops["kl", None]

@@ -7,9 +7,9 @@ import jax
 import numpy as np
 import pytest
 
-from agents.ddpg_her.config import DDPGConfig
+from agents.config import AgentConfig
 from experiments import evaluate, io, plot, summarize
-from experiments.config import TrainConfig
+from experiments.config import VIDEO, TrainConfig
 from experiments.loop import train
 from tests.helpers import TINY_AGENT, tiny_config
 
@@ -19,7 +19,7 @@ def _config(tmp_path, **overrides):
 
 
 def test_tiny_run_writes_its_outputs(tmp_path):
-    config = _config(tmp_path, video=True, video_episodes=1)
+    config = _config(tmp_path, video=VIDEO, video_episodes=1)
     summary = train(config, progress=False)
     run = config.run_dir
     assert json.loads((run / "config.json").read_text())["task"] == "fetch_reach"
@@ -55,15 +55,20 @@ def test_tiny_run_writes_its_outputs(tmp_path):
     assert summary["trace_counts"]["train_cycle"] == 1
     # evaluate and plot read the run.
     result = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))
-    # Final-step success of 3 episodes, and the same again for the same seed.
-    assert result["episodes"] == 3 and result["success_rate"] in (0.0, 1 / 3, 2 / 3, 1.0)
+    # The command evaluates the run's best policy on its seed's episodes: the library's rate of
+    # that checkpoint and seed, and the same again.
+    from experiments.evaluation import evaluate_policy
+
+    seed = evaluate.EvaluateConfig(path=run).seed
+    direct, _ = evaluate_policy("fetch_reach", run / "checkpoints" / "best.npz", 3, seed)
+    assert result["episodes"] == 3 and result["success_rate"] == direct
     again = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3))
     assert again["success_rate"] == result["success_rate"]
     with pytest.raises(ValueError, match="has no CVAE"):
         evaluate.main(evaluate.EvaluateConfig(path=run, episodes=3, policy="cvae"))
     from experiments import diagnose
 
-    report = diagnose.main(diagnose.DiagnoseConfig(path=run, batch_size=32))
+    report = diagnose.main(diagnose.DiagnoseConfig(path=run, samples=32))
     assert "policy_kl" not in report and len(report["saturated_fraction"]) == 4
     out = plot.plot_runs([run.parent], tmp_path / "p.png")
     assert out.stat().st_size > 1000
@@ -94,7 +99,16 @@ def test_each_learner_learns_fetch_reach_through_the_cli(tmp_path, learner, caps
     from experiments import train as train_module
 
     args = ["--task", "fetch_reach", "--learner", learner, "--run-root", str(tmp_path)]
-    args += ["--epochs", "6", "--stop-at-success", "0.8", "--no-video", "--eval-episodes", "10"]
+    args += [
+        "--epochs",
+        "6",
+        "--stop-at-success",
+        "0.8",
+        "--video",
+        "None",
+        "--eval-episodes",
+        "10",
+    ]
     summary = cli.run(train_module.main, TrainConfig, args)
     assert summary["best_eval_success"] >= 0.8, summary
     saved = json.loads((tmp_path / "fetch_reach/default/seed_0/config.json").read_text())
@@ -189,7 +203,8 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
     import jax
 
     from agents.checkpoint import as_tree
-    from experiments.loop import Agent, load_policy_into
+    from experiments.agent import Agent
+    from experiments.transfer import load_policy_into
 
     agent = Agent(TINY_AGENT, __import__("tasks").load("fetch_reach").task.goal_spec)
     fresh = agent.learner.init(jax.random.PRNGKey(3))
@@ -218,16 +233,16 @@ def test_init_from_starts_from_the_saved_policy(tmp_path):
 @pytest.mark.parametrize(
     "overrides, match",
     [
-        (dict(agent=DDPGConfig(actor_learning_rate=-1.0)), "actor_learning_rate"),
+        (dict(agent=AgentConfig(actor_learning_rate=-1.0)), "actor_learning_rate"),
         (dict(task="fetch_rech"), "fetch_reach"),
-        (dict(agent=DDPGConfig(batch_size=4096, buffer_size=1000)), "larger than the replay"),
+        (dict(agent=AgentConfig(batch_size=4096, buffer_size=1000)), "larger than the replay"),
         (dict(epochs=0), "epochs"),
         (dict(overwrite=True, resume=True), "overwrite"),
         (dict(touch_sensors="boolean"), "needs a hand task"),
         (dict(max_minutes=0.0), "max_minutes"),
         (dict(task="hand_reach", goal_range=0.1), "need a Fetch task"),
         (dict(goal_range=0.0), "goal_range"),
-        (dict(learner="sac", agent=DDPGConfig(noise_eps=0.3)), "noise_eps is a DDPG setting"),
+        (dict(learner="sac", agent=AgentConfig(noise_eps=0.3)), "noise_eps is a DDPG setting"),
         (dict(learner="td3"), "unknown learner"),
     ],
 )
@@ -261,7 +276,7 @@ def test_hand_tasks_train_with_no_agent_changes(tmp_path, task, touch):
         cycles_per_epoch=1,
         num_envs=2,
         max_minutes=1e-4,
-        video=False,  # the run's own video is tested on Fetch (test_tiny_run_writes_its_outputs)
+        video=None,  # the run's own video is tested on Fetch (test_tiny_run_writes_its_outputs)
     )
     summary = train(config, progress=False)
     records = io.read_metrics(config.run_dir)

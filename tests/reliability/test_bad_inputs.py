@@ -379,7 +379,7 @@ def test_plot_and_summarize_name_their_bad_input(run, tmp_path):
 def test_render_names_an_unknown_camera(tmp_path):
     from experiments import render
 
-    config = render.RenderConfig(task="fetch_reach", camera="nope", out=tmp_path / "v.mp4")
+    config = render.RenderConfig(task="fetch_reach", camera="nope", video=tmp_path / "v.mp4")
     with pytest.raises(ValueError, match="no camera 'nope' in fetch_reach; its cameras"):
         render.render_episodes(config)
 
@@ -427,6 +427,6 @@ def test_cli_errors_are_one_line_and_debug_keeps_the_traceback(tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error:") and "fetch_reach" in lines[0]
     result = _cli("-m", "experiments.evaluate", str(tmp_path / "missing"), "--debug")
     assert result.returncode != 0 and "Traceback" in result.stderr
-    result = _cli("-m", "experiments.summarize", "--paths", str(tmp_path / "missing"))
+    result = _cli("-m", "experiments.summarize", str(tmp_path / "missing"))
     assert result.returncode == 2 and "Traceback" not in result.stderr
     assert result.stderr.startswith("error:")

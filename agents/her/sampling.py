@@ -11,7 +11,7 @@ from collections.abc import Callable
 import jax
 import jax.numpy as jnp
 
-from agents.ddpg_her.replay import ReplayState
+from agents.her.replay import ReplayState
 from agents.types import Episodes, Transitions
 
 

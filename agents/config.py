@@ -1,4 +1,5 @@
-"""DDPG + HER settings, with the published defaults (OpenAI baselines her/; see README.md)."""
+"""The agent settings of every learner (`TrainConfig.agent`, `--agent.*`), with DDPG + HER's
+published defaults (OpenAI baselines her/; agents/ddpg_her/README.md)."""
 
 import dataclasses
 from typing import Literal
@@ -10,10 +11,13 @@ STRATEGIES = ("future", "final", "episode", "none")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
-class DDPGConfig:
-    """The learner's hyper-parameters: DDPG + HER's (OpenAI baselines `her/experiment/
-    config.py`), shared by SAC + HER except where a setting says "DDPG", with SAC's own in
-    `sac`."""
+class AgentConfig:
+    """The learner's hyper-parameters (baselines `her/experiment/config.py`).
+
+    Both learners read every setting except: `action_l2`, `noise_eps` and `random_eps`, which
+    only DDPG + HER reads (`DDPG_ONLY`: SAC + HER refuses other values than their defaults),
+    and `sac`, which only SAC + HER reads. `cvae` is the CVAE and its guidance of either.
+    """
 
     hidden_sizes: tuple[int, ...] = (256, 256, 256)
     """Hidden layer widths of the actor and the critic (ReLU)."""
@@ -66,7 +70,7 @@ class DDPGConfig:
     def discount(self, episode_length: int) -> float:
         return 1.0 - 1.0 / episode_length if self.gamma is None else self.gamma
 
-    def validate(self) -> "DDPGConfig":
+    def validate(self) -> "AgentConfig":
         """Returns self, or raises ValueError naming the first bad setting."""
         positive = {
             "actor_learning_rate": self.actor_learning_rate,
@@ -111,13 +115,13 @@ class DDPGConfig:
         self.sac.validate()
         return self
 
-    def validate_for(self, learner: str) -> "DDPGConfig":
+    def validate_for(self, learner: str) -> "AgentConfig":
         """`validate`, and for SAC + HER a ValueError for a DDPG-only setting that was changed
         (it would be ignored) or a DDPG-only CVAE estimator."""
         self.validate()
         if learner == "sac":
             for name in self.DDPG_ONLY:
-                default = getattr(DDPGConfig, name)
+                default = getattr(AgentConfig, name)
                 if getattr(self, name) != default:
                     raise ValueError(f"agent.{name} is a DDPG setting; --learner sac has none")
             cvae = self.cvae

@@ -1,0 +1,170 @@
+"""The training cycle of every learner and the parts of an SGD step they share: the normaliser's
+update, the CVAE's fields of a fresh state, the CVAE's step and the KL's weight, the logged
+metrics.
+
+A learner's `sgd_step(parts, state, batch, cvae_weights)` and `target_update(parts, state)`
+plug into `train_cycle`; `parts` is the learner's fixed parts (`config`, `goal_spec`, `cvae`,
+`discount`, `use_kl`) and `state` its TrainingState (`key`, `steps`, the normaliser
+statistics, `cvae_state`, `kl_log_alpha`, `cvae_stats`).
+"""
+
+from typing import NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from agents.cvae import data as cvae_data
+from agents.cvae import guidance
+from agents.her import normalization, sampling
+from agents.her.preprocessing import cvae_condition
+from agents.types import Episodes
+
+
+def init_cvae_fields(parts, key) -> dict:
+    """The CVAE fields of a fresh state: `cvae_state`, `kl_log_alpha`, `cvae_stats`."""
+    config, goal_spec, cvae = parts.config, parts.goal_spec, parts.cvae
+    cvae_config = config.cvae
+    return {
+        "cvae_state": None if cvae is None else cvae.init(jax.random.fold_in(key, 7)),
+        "kl_log_alpha": (
+            jnp.log(jnp.asarray(max(cvae_config.kl_weight, 1e-8), jnp.float32))
+            if parts.use_kl
+            else None
+        ),
+        "cvae_stats": (
+            (
+                normalization.init_statistics(goal_spec.observation_dim),
+                normalization.init_statistics(goal_spec.goal_dim),
+            )
+            if cvae is not None and cvae_config.init_from
+            else None
+        ),
+    }
+
+
+def update_normalizer(parts, state, episodes: Episodes):
+    """The normaliser statistics updated from HER-relabelled samples of the new episodes (as
+    baselines)."""
+    config = parts.config
+    count, length = episodes.action.shape[:2]
+    key, sample_key = jax.random.split(state.key)
+    batch = sampling.sample_from_episodes(
+        sample_key,
+        episodes,
+        count * length,
+        config.replay_strategy,
+        config.future_p,
+        parts.goal_spec.reward_fn,
+    )
+    clip = config.clip_obs
+    return state._replace(
+        key=key,
+        observation_stats=normalization.update(
+            state.observation_stats, jnp.clip(batch.observation, -clip, clip)
+        ),
+        goal_stats=normalization.update(state.goal_stats, jnp.clip(batch.goal, -clip, clip)),
+    )
+
+
+def step_metrics(critic_loss, actor_loss, q, q_policy, target, saturated, batch) -> dict:
+    """The metrics every learner logs for one SGD step."""
+    return {
+        "loss/critic": critic_loss,
+        "loss/actor": actor_loss,
+        "q/mean": jnp.mean(q),
+        "q/policy": q_policy,
+        "q/target": jnp.mean(target),
+        # Fraction of the batch whose action is within 1% of max_u, in its most saturated
+        # dimension: near 1, the actor is stuck at its bounds.
+        "actor/saturated_fraction": jnp.max(saturated),
+        "her/relabelled_fraction": jnp.mean(batch.relabelled.astype(jnp.float32)),
+        "her/reward": jnp.mean(batch.reward),
+    }
+
+
+class Guidance(NamedTuple):
+    """What one SGD step's CVAE and KL term work on: the CVAE's rows of the batch (the first
+    `cvae.batch_size`, a random subset; all by default), their condition, alpha, and the
+    critic's two ratings of the Q-filter (or None)."""
+
+    rows: slice
+    condition: jax.Array
+    alpha: jax.Array
+    q_filter: tuple | None
+
+
+def guidance_inputs(parts, state, inputs, batch, key, q_filter_values) -> Guidance:
+    """The `Guidance` of one SGD step; `q_filter_values(parts, state, inputs, condition, key)`
+    is the learner's own rating of the CVAE's and the actor's actions."""
+    cvae_config = parts.config.cvae
+    rows = slice(None, cvae_config.batch_size)
+    condition = jax.lax.stop_gradient(
+        inputs[rows]
+        if state.cvae_stats is None
+        else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
+    )
+    alpha = guidance.kl_weight(parts.config, state) if parts.use_kl else 0.0
+    q_filter = None
+    if parts.use_kl and cvae_config.q_filter:
+        # States where the critic does not rate the prior's action higher get no KL.
+        q_filter = q_filter_values(
+            parts, state, inputs[rows], condition, jax.random.fold_in(key, 1)
+        )
+    return Guidance(rows, condition, alpha, q_filter)
+
+
+def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept):
+    """After the actor's and critic's step: one CVAE step on its rows (with their data
+    weights) and alpha's tuning. Returns `(state, metrics)`."""
+    metrics = {}
+    if parts.cvae is not None:
+        rows = guided.rows
+        weights = jnp.ones_like(batch.reward) if weights is None else weights
+        cvae_state, metrics = parts.cvae.train_step(
+            state.cvae_state, guided.condition, batch.action[rows], weights[rows], key
+        )
+        state = state._replace(cvae_state=cvae_state)
+        metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
+    if parts.use_kl:
+        state, kl_metrics = guidance.kl_metrics_and_alpha(
+            parts.config, state, kl, guided.alpha, kept, guided.q_filter is not None
+        )
+        metrics.update(kl_metrics)
+    return state, metrics
+
+
+def train_cycle(parts, sgd_step, target_update, state, replay):
+    """`n_batches` x (HER sample from the replay + CVAE data weights + `sgd_step`) in a
+    `lax.scan`, then one `target_update`: the training cycle of every learner.
+
+    Returns:
+        `(state, metrics averaged over the cycle)`.
+    """
+    config, goal_spec = parts.config, parts.goal_spec
+
+    def body(carry, _):
+        key, sample_key = jax.random.split(carry.key)
+        batch = sampling.sample_transitions(
+            sample_key,
+            replay,
+            config.batch_size,
+            config.replay_strategy,
+            config.future_p,
+            goal_spec.reward_fn,
+        )
+        weights = None
+        if parts.cvae is not None:
+            weights = cvae_data.transition_weights(
+                config.cvae,
+                replay.episodes,
+                batch.episode,
+                batch.step,
+                batch.goal,
+                goal_spec.success_fn,
+                goal_spec.reward_fn,
+                parts.discount,
+            )
+        return sgd_step(parts, carry._replace(key=key), batch, weights)
+
+    state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
+    return target_update(parts, state), jax.tree.map(jnp.mean, metrics)

@@ -63,7 +63,9 @@ def _quantiles(values) -> dict:
     }
 
 
-def main(config: DiagnoseConfig) -> dict:
+def load(config: DiagnoseConfig):
+    """(agent, state of `config.checkpoint`, its payload, a replay sample of `config.samples`
+    transitions from `latest.npz`) of a DDPG + HER run."""
     if config.samples < 1:
         raise ValueError(f"samples must be positive, got {config.samples}")
     latest = io.load_checkpoint(
@@ -80,7 +82,6 @@ def main(config: DiagnoseConfig) -> dict:
     payload = latest if checkpoint.name == "latest.npz" else io.load_checkpoint(checkpoint)
     state = agent.learner.init(jax.random.PRNGKey(0))
     state = io.restore_like(state, payload["state"], f"state of {checkpoint}")
-
     empty = replay_lib.init_replay(
         int(latest["replay_size"]),
         goal_spec.episode_length,
@@ -88,71 +89,77 @@ def main(config: DiagnoseConfig) -> dict:
         goal_spec.goal_dim,
         goal_spec.action_dim,
     )
-    replay = restore_replay(empty, latest)
     batch = sampling.sample_transitions(
         jax.random.PRNGKey(config.seed),
-        replay,
+        restore_replay(empty, latest),
         config.samples,
         agent_config.replay_strategy,
         agent_config.future_p,
         goal_spec.reward_fn,
     )
+    return agent, state, dict(payload, checkpoint=str(checkpoint)), batch
+
+
+def actor_report(agent, state, batch) -> dict:
+    """The actor's saturation and mean action, and the critic's pull on it (dQ/da)."""
     params = policy_params(state)
     action = np.asarray(agent.learner.policy(params, batch.observation, batch.goal))
     inputs = agent.learner.preprocess(params, batch.observation, batch.goal)
-    # dQ/da at the actor's action, per transition: the learner's own critic pull.
     _, critic_pull = learning.critic_pull(
         agent.learner.parts, state.critic_params, inputs, jnp.asarray(action)
     )
-    critic_pull = np.asarray(critic_pull)
-    report = {
-        "checkpoint": str(checkpoint),
-        "env_steps": int(payload.get("env_steps", -1)),
-        "transitions": config.samples,
-        "saturated_fraction": (np.abs(action) > SATURATED * agent_config.max_u)
+    return {
+        "saturated_fraction": (np.abs(action) > SATURATED * agent.config.max_u)
         .mean(0)
         .round(4)
         .tolist(),
         "actor_mean": action.mean(0).round(4).tolist(),
-        "critic_pull_median": np.median(np.abs(critic_pull), 0).round(5).tolist(),
+        "critic_pull_median": np.median(np.abs(np.asarray(critic_pull)), 0).round(5).tolist(),
+    }
+
+
+def cvae_report(agent, state, batch, seed: int) -> dict:
+    """The CVAE beside the actor: the policy KL and its floor, the CVAE's spread, and the KL's
+    pull on the action (alpha x dKL/da)."""
+    params, cvae_config = policy_params(state), agent.config.cvae
+    action = agent.learner.policy(params, batch.observation, batch.goal)
+    condition = agent.learner.cvae_condition(params, batch.observation, batch.goal)
+    samples = agent.learner.cvae.sample(
+        params.cvae_params, condition, jax.random.PRNGKey(seed + 1), cvae_config.kl_samples
+    )
+
+    def policy_kl(mean):
+        return cvae_losses.moment_matched_kl(
+            mean, cvae_config.policy_std, samples, min_std=cvae_config.kl_min_std
+        )
+
+    kl_pull = np.asarray(jax.grad(lambda mean: jnp.sum(policy_kl(mean)))(jnp.asarray(action)))
+    alpha = float(kl_weight(agent.config, state)) if cvae_config.kl_weight > 0 else 0.0
+    spread = np.asarray(samples.std(0))
+    return {
+        "policy_kl": _quantiles(policy_kl(action)),
+        "policy_kl_floor": _quantiles(policy_kl(samples.mean(0))),
+        "cvae_std_median": np.median(spread, 0).round(4).tolist(),
+        # Share of states whose CVAE spread has collapsed (clipped samples at a bound).
+        "cvae_std_below_0.01": (spread < 0.01).mean(0).round(3).tolist(),
+        # ... and below pi~'s own std (where a `kl_min_std` of policy_std binds).
+        "cvae_std_below_policy_std": (spread < cvae_config.policy_std).mean(0).round(3).tolist(),
+        "cvae_mean": np.asarray(samples.mean(0)).mean(0).round(4).tolist(),
+        "kl_weight": alpha,
+        "kl_pull_median": np.median(alpha * np.abs(kl_pull), 0).round(5).tolist(),
+    }
+
+
+def main(config: DiagnoseConfig) -> dict:
+    agent, state, payload, batch = load(config)
+    report = {
+        "checkpoint": payload["checkpoint"],
+        "env_steps": int(payload.get("env_steps", -1)),
+        "transitions": config.samples,
+        **actor_report(agent, state, batch),
     }
     if agent.learner.cvae is not None:
-        cvae_config = agent_config.cvae
-        condition = agent.learner.cvae_condition(params, batch.observation, batch.goal)
-        samples = agent.learner.cvae.sample(
-            params.cvae_params,
-            condition,
-            jax.random.PRNGKey(config.seed + 1),
-            cvae_config.kl_samples,
-        )
-
-        def policy_kl(mean):
-            return cvae_losses.moment_matched_kl(
-                mean, cvae_config.policy_std, samples, min_std=cvae_config.kl_min_std
-            )
-
-        kl = policy_kl(action)
-        kl_pull = np.asarray(jax.grad(lambda mean: jnp.sum(policy_kl(mean)))(jnp.asarray(action)))
-        alpha = float(kl_weight(agent_config, state)) if cvae_config.kl_weight > 0 else 0.0
-        floor = policy_kl(samples.mean(0))
-        spread = np.asarray(samples.std(0))
-        report.update(
-            {
-                "policy_kl": _quantiles(kl),
-                "policy_kl_floor": _quantiles(floor),
-                "cvae_std_median": np.median(spread, 0).round(4).tolist(),
-                # Share of states whose CVAE spread has collapsed (clipped samples at a bound).
-                "cvae_std_below_0.01": (spread < 0.01).mean(0).round(3).tolist(),
-                # ... and below pi~'s own std (where a `kl_min_std` of policy_std binds).
-                "cvae_std_below_policy_std": (spread < cvae_config.policy_std)
-                .mean(0)
-                .round(3)
-                .tolist(),
-                "cvae_mean": np.asarray(samples.mean(0)).mean(0).round(4).tolist(),
-                "kl_weight": alpha,
-                "kl_pull_median": np.median(alpha * np.abs(kl_pull), 0).round(5).tolist(),
-            }
-        )
+        report.update(cvae_report(agent, state, batch, config.seed))
     print(json.dumps(report, indent=2))
     return report
 

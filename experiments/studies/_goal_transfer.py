@@ -53,6 +53,40 @@ class Schedule:
     """The CVAE of the guided conditions (its `enabled` and `init_from` are set per cell)."""
 
 
+def diagnosis(condition: str, index: int, settings: tuple[str, ...]) -> tuple[Evaluation, ...]:
+    """The evaluations of where transfer is lost (the module's docstring) for `condition`'s run
+    of setting `index`."""
+    last = len(settings) - 1
+    upcoming = (("goal_setting", settings[index + 1]),) if index < last else None
+    found = []
+    if condition in ("cvae", "both"):
+        found.append(
+            Evaluation(
+                file="cvae_own.json", episodes=DIAGNOSIS_EPISODES, policy="cvae", required=False
+            )
+        )
+        if upcoming:
+            found.append(
+                Evaluation(
+                    file="cvae_next.json",
+                    episodes=DIAGNOSIS_EPISODES,
+                    policy="cvae",
+                    task_settings=upcoming,
+                    required=False,
+                )
+            )
+    elif condition in ("scratch", "best_earlier") and upcoming:
+        found.append(
+            Evaluation(
+                file="actor_next.json",
+                episodes=DIAGNOSIS_EPISODES,
+                task_settings=upcoming,
+                required=False,
+            )
+        )
+    return tuple(found)
+
+
 def goal_transfer_study(
     *,
     name: str,
@@ -88,37 +122,6 @@ def goal_transfer_study(
         task_settings=(("goal_setting", None),),
     )
 
-    def diagnosis(condition: str, index: int) -> tuple[Evaluation, ...]:
-        """The evaluations of where transfer is lost (the module's docstring)."""
-        upcoming = (("goal_setting", settings[index + 1]),) if index < last else None
-        found = []
-        if condition in ("cvae", "both"):
-            found.append(
-                Evaluation(
-                    file="cvae_own.json", episodes=DIAGNOSIS_EPISODES, policy="cvae", required=False
-                )
-            )
-            if upcoming:
-                found.append(
-                    Evaluation(
-                        file="cvae_next.json",
-                        episodes=DIAGNOSIS_EPISODES,
-                        policy="cvae",
-                        task_settings=upcoming,
-                        required=False,
-                    )
-                )
-        elif condition in ("scratch", "best_earlier") and upcoming:
-            found.append(
-                Evaluation(
-                    file="actor_next.json",
-                    episodes=DIAGNOSIS_EPISODES,
-                    task_settings=upcoming,
-                    required=False,
-                )
-            )
-        return tuple(found)
-
     for index, setting in enumerate(settings):
         for condition in conditions:
             name_k = cell_name(condition, index)
@@ -135,7 +138,8 @@ def goal_transfer_study(
                 cvae_from=earlier[-1:] if condition in ("cvae", "both") else (),
                 condition=condition,
                 stratum=f"{index}_{setting}",
-                evaluations=((standard,) if index == last else ()) + diagnosis(condition, index),
+                evaluations=((standard,) if index == last else ())
+                + diagnosis(condition, index, settings),
             )
             if name_k in cells:  # setting 0 of (b) or (d): the same run, now in two chains
                 evaluations = tuple(dict.fromkeys((*cells[name_k].evaluations, *cell.evaluations)))

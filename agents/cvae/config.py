@@ -59,6 +59,11 @@ class CVAEConfig:
     """Clip of the noise scale sqrt(variance / running mean variance)."""
     scale_random_eps: bool = False
     """Also scale the random-action probability by the mean noise scale."""
+    prior_eps: float = 0.0
+    """The prior as an explorer: the probability that a behaviour action, whatever the
+    policy's own exploration made it, is replaced by one sample of p(a | s, g). The replay then
+    holds the prior's successes for the critic to learn from (as Nair et al. 2018 learnt from
+    demonstrations), at no SGD cost."""
 
     # Guidance 2: alpha * KL(pi~(a | s, g) || p(a | s, g)) in the actor loss.
     kl_weight: float = 0.0
@@ -86,7 +91,7 @@ class CVAEConfig:
 
     @property
     def guides(self) -> bool:
-        return self.variance_exploration or self.kl_weight > 0
+        return self.variance_exploration or self.kl_weight > 0 or self.prior_eps > 0
 
     def validate(self) -> "CVAEConfig":
         """Returns self, or raises ValueError naming the first bad setting."""
@@ -105,6 +110,8 @@ class CVAEConfig:
         for name in ("beta", "kl_weight", "time_decay", "policy_std"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"agent.cvae.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0 <= self.prior_eps <= 1:
+            raise ValueError(f"agent.cvae.prior_eps must be in [0, 1], got {self.prior_eps}")
         low, high = self.noise_scale_range
         if not 0 < low <= high:
             raise ValueError(

@@ -6,7 +6,7 @@ as a policy is shared by every learner (`agents.her.cvae_policy.cvae_action`).""
 import jax
 import jax.numpy as jnp
 
-from agents.her.cvae_policy import cvae_noise_scale
+from agents.her.cvae_policy import cvae_noise_scale, with_prior_actions
 from agents.her.preprocessing import preprocess
 
 
@@ -45,7 +45,8 @@ def evaluation_action(parts, params, observation, goal, key=None):
 def behaviour_action(parts, params, observation, goal, key):
     """The collection policy: mu(s, g) with Gaussian noise and random actions (baselines),
     the noise (and optionally the random-action probability) scaled per state and dimension by
-    the CVAE's spread where `variance_exploration` is on.
+    the CVAE's spread where `variance_exploration` is on, and a `prior_eps` share of the
+    actions drawn from the CVAE.
 
     Args:
         parts: the DDPG + HER learner's `Parts`. params: its `PolicyParams`.
@@ -64,4 +65,8 @@ def behaviour_action(parts, params, observation, goal, key):
         noise_eps = noise_eps * scale
         if cvae_config.scale_random_eps:
             random_eps = jnp.clip(random_eps * scale.mean(-1, keepdims=True), 0, 1)
-    return explore(key, action, noise_eps, random_eps, config.max_u)
+    if cvae_config.prior_eps == 0:
+        return explore(key, action, noise_eps, random_eps, config.max_u)
+    prior_key, key = jax.random.split(key)
+    action = explore(key, action, noise_eps, random_eps, config.max_u)
+    return with_prior_actions(parts, params, observation, goal, prior_key, action)

@@ -1,7 +1,9 @@
 """The CVAE p(a | s, g) as every learner acts with it: its mean action (the CVAE alone as a
-policy, and the prior's action the Q-filter rates) and its spread (the exploration scale of
-`variance_exploration`). `params` is a learner's `PolicyParams`."""
+policy, and the prior's action the Q-filter rates), its spread (the exploration scale of
+`variance_exploration`) and its samples as behaviour actions (`prior_eps`). `params` is a
+learner's `PolicyParams`."""
 
+import jax
 import jax.numpy as jnp
 
 from agents.her.preprocessing import cvae_condition
@@ -45,3 +47,14 @@ def variance_noise_scale(cvae_samples, variance_mean, scale_range):
     variance = jnp.var(cvae_samples, axis=0)
     scale = jnp.sqrt(variance / jnp.maximum(variance_mean, 1e-8))
     return jnp.clip(scale, *scale_range)
+
+
+def with_prior_actions(parts, params, observation, goal, key, action):
+    """`action` `[B, A]` with each row replaced, with probability `cvae.prior_eps`, by one
+    sample of p(a | s, g) (clipped to the action range): the prior as an explorer."""
+    config = parts.config
+    sample_key, mask_key = jax.random.split(key)
+    condition = cvae_condition(parts, params, observation, goal)
+    prior = parts.cvae.sample(params.cvae_params, condition, sample_key, 1)[0]
+    use_prior = jax.random.uniform(mask_key, action.shape[:-1] + (1,)) < config.cvae.prior_eps
+    return jnp.where(use_prior, jnp.clip(prior, -config.max_u, config.max_u), action)

@@ -35,7 +35,14 @@ import tyro
 from experiments import cli, io
 from experiments.config import run_difference
 
-KEPT = ("metrics.jsonl", "config.json", io.HOST, "standard_eval.json", "cvae_policy_eval.json")
+KEPT = ("metrics.jsonl", "config.json", io.HOST)
+
+
+def kept_names(run: pathlib.Path) -> tuple[str, ...]:
+    """What is kept of `run`: `KEPT` and every evaluation record beside them (the run
+    directory's other top-level JSON files: `standard_eval.json`, `cvae_own.json`, ...)."""
+    records = sorted(p.name for p in run.glob("*.json") if p.name not in KEPT)
+    return (*KEPT, *records)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -173,7 +180,7 @@ def keep_run(
     target.mkdir(parents=True, exist_ok=True)
     same = _same_as_kept(run, target)
     copied = []
-    for name in KEPT:
+    for name in kept_names(run):
         # An unchanged curve keeps its first copy's files; its host.json (which goes with that
         # copy's timings) is not replaced, nor added where there was none.
         if same and ((target / name).exists() or name == io.HOST):

@@ -379,7 +379,8 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
     for evaluation in cell.evaluations:
         if not (run / evaluation.file).exists():
             evaluate(seed, evaluation, run, run)
-    keep_cell(run, kept, files)
+    # Its evaluations are made: it keeps only what later cells read.
+    keep_cell(run, kept, tuple(f for f in files if f in _handed_on(study, cell)))
     return str(kept)
 
 

@@ -126,6 +126,11 @@ def load_cvae_into(state, agent: Agent, paths, task: str | None = None):
             config_path = path.parent.parent / "config.json"
             saved_config = json.loads(config_path.read_text()) if config_path.exists() else None
             maps.append(source_feature_map(saved_config, sizes, spec, task, what))
+            if maps[-1] is not None and run_cvae.config.condition_on:
+                raise ValueError(
+                    f"{what}: a CVAE conditioned on named parts (agent.cvae.condition_on) is "
+                    "carried within its task only, not through a feature map to another"
+                )
             return maps[-1]
 
         cvae_state, normalizer = load_cvae(path, member_cvae, feature_map_of)

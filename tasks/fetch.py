@@ -225,6 +225,7 @@ class FetchTask(GoalTask):
                 kernels.FETCH_OBJECT_FIELDS if has_object else kernels.FETCH_REACH_FIELDS
             ),
             goal_fields=(("object_target", 3),) if has_object else (("grip_target", 3),),
+            achieved_field="object_pos" if has_object else "grip_pos",
         )
         self._layout = None
 

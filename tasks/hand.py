@@ -434,6 +434,7 @@ class HandReachTask(_HandTaskBase):
             success_fn,
             kernels.HAND_REACH_FIELDS + kernels.touch_fields(self._touch, self.touch_dim),
             (("fingertip_targets", 15),),
+            achieved_field="fingertip_pos",
         )
         self._initial_tips = None
         self._palm = None

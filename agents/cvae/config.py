@@ -50,6 +50,13 @@ class CVAEConfig:
     """SGD steps of the distillation (`fusion distilled`), each of `batch_size` (or 256) rows
     per member."""
 
+    condition_on: tuple[str, ...] = ()
+    """What the CVAE sees: these named parts of the task's observation and goal
+    (`GoalSpec.observation_fields`, `goal_fields`) and `goal_minus_achieved` (desired minus
+    achieved goal, in the goal's normalised scale), in this order; empty: the whole observation
+    and goal. A prior that sees less, and sees goals relative to where the object is, is made
+    to learn what is shared across goal settings (Galashov et al. 2019; Salter et al. 2022)."""
+
     # Guidance 1: exploration noise scaled by the CVAE's action variance.
     variance_exploration: bool = False
     """Scale the exploration noise by the spread of M actions sampled from p(a | s, g)."""
@@ -131,6 +138,13 @@ class CVAEConfig:
             raise ValueError("agent.cvae.kl_target needs an initial agent.cvae.kl_weight > 0")
         if isinstance(self.init_from, str):
             raise ValueError("agent.cvae.init_from is a tuple of paths, got one string")
+        if len(set(self.condition_on)) < len(self.condition_on):
+            raise ValueError(f"agent.cvae.condition_on names a part twice: {self.condition_on}")
+        if self.condition_on and len(self.init_from) > 1:
+            raise ValueError(
+                "agent.cvae.condition_on: fusing several CVAEs conditioned on named parts is "
+                "not supported; carry one"
+            )
         if self.distill_steps < 1:
             raise ValueError(f"agent.cvae.distill_steps must be positive, got {self.distill_steps}")
         return self

@@ -22,7 +22,7 @@ from agents.ddpg_her.networks import Networks, make_networks
 from agents.her import losses as her_losses
 from agents.her import normalization, training
 from agents.her.cvae_policy import prior_action
-from agents.her.preprocessing import preprocess
+from agents.her.preprocessing import condition_size, preprocess
 from agents.learner import Learner, bind, policy_params
 from agents.types import Transitions
 from tasks.common.goals import GoalSpec
@@ -74,7 +74,7 @@ def make_parts(config, goal_spec: GoalSpec) -> Parts:
     """Builds the networks, optimisers and CVAE of a run."""
     config.validate()
     cvae_config = config.cvae
-    condition_dim = goal_spec.observation_dim + goal_spec.goal_dim
+    condition_dim = condition_size(goal_spec, config.cvae.condition_on)
     cvae = (
         make_run_cvae(cvae_config, condition_dim, goal_spec.action_dim)
         if cvae_config.enabled

@@ -100,7 +100,7 @@ def guidance_inputs(parts, state, inputs, batch, key, q_filter_values) -> Guidan
     rows = slice(None, cvae_config.batch_size)
     condition = jax.lax.stop_gradient(
         inputs[rows]
-        if state.cvae_stats is None
+        if state.cvae_stats is None and not cvae_config.condition_on
         else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
     )
     alpha = guidance.kl_weight(parts.config, state) if parts.use_kl else 0.0

@@ -21,7 +21,7 @@ from agents.cvae.fusion import make_run_cvae
 from agents.cvae.learning import CVAE, CVAEState
 from agents.her import normalization, training
 from agents.her.cvae_policy import prior_action
-from agents.her.preprocessing import preprocess
+from agents.her.preprocessing import condition_size, preprocess
 from agents.learner import Learner, bind, policy_params
 from agents.sac_her import acting, losses
 from agents.sac_her.networks import Networks, make_networks, policy_distribution
@@ -74,7 +74,7 @@ def make_parts(config, goal_spec: GoalSpec) -> Parts:
     """Builds the networks, optimisers and CVAE of a run."""
     config.validate()
     sac = config.sac
-    condition_dim = goal_spec.observation_dim + goal_spec.goal_dim
+    condition_dim = condition_size(goal_spec, config.cvae.condition_on)
     cvae = (
         make_run_cvae(config.cvae, condition_dim, goal_spec.action_dim)
         if config.cvae.enabled

@@ -70,9 +70,13 @@ class GoalSpec:
             parts of the same name mean the same on every task (the shared feature space of
             `tasks.adapter.feature_map`); empty when not declared.
         goal_fields: the goal's named parts, likewise.
+        achieved_field: the observation part that is the achieved goal (the grip on reach,
+            the object's position on the object tasks), when there is one: what the
+            goal-relative part `desired - achieved` is computed from.
 
     Raises:
-        ValueError: declared fields whose sizes do not add up to the dims.
+        ValueError: declared fields whose sizes do not add up to the dims, or an achieved
+            field that is not an observation part of the goal's size.
     """
 
     observation_dim: int
@@ -83,6 +87,7 @@ class GoalSpec:
     success_fn: Callable
     observation_fields: tuple[tuple[str, int], ...] = ()
     goal_fields: tuple[tuple[str, int], ...] = ()
+    achieved_field: str | None = None
 
     def __post_init__(self):
         for fields, dim, what in (
@@ -92,6 +97,14 @@ class GoalSpec:
             names = [name for name, _ in fields]
             if fields and (sum(size for _, size in fields) != dim or len(set(names)) < len(names)):
                 raise ValueError(f"{what} fields {fields} do not make up its {dim} distinct dims")
+        if (
+            self.achieved_field is not None
+            and dict(self.observation_fields).get(self.achieved_field) != self.goal_dim
+        ):
+            raise ValueError(
+                f"achieved_field {self.achieved_field!r} is not an observation part of the "
+                f"goal's {self.goal_dim} dims"
+            )
 
 
 def position_goal_fns(threshold: float, reward_type: str):

@@ -10,10 +10,11 @@ import pytest
 from experiments import keep
 
 
-def test_keep_copies_metrics_and_configs_but_not_checkpoints(tmp_path):
+def test_keep_copies_metrics_configs_and_every_evaluation_but_not_checkpoints(tmp_path):
     run = tmp_path / "runs" / "fetch_reach" / "goal_transfer" / "scratch" / "0_far_left" / "seed_0"
     (run / "checkpoints").mkdir(parents=True)
-    for name in ("metrics.jsonl", "config.json", "standard_eval.json", "checkpoints/best.npz"):
+    records = ("standard_eval.json", "cvae_next.json")  # any evaluation record of the run
+    for name in ("metrics.jsonl", "config.json", *records, "checkpoints/best.npz"):
         (run / name).write_text("{}\n")
     (run / "final_policy.mp4").write_bytes(b"\0")
     results = tmp_path / "results"
@@ -23,7 +24,7 @@ def test_keep_copies_metrics_and_configs_but_not_checkpoints(tmp_path):
         )
     )
     kept = results / "fetch_reach" / "goal_transfer" / "scratch" / "0_far_left" / "seed_0"
-    assert sorted(p.name for p in copied) == ["config.json", "metrics.jsonl", "standard_eval.json"]
+    assert sorted(p.name for p in copied) == sorted(["config.json", "metrics.jsonl", *records])
     assert sorted(p.name for p in kept.iterdir()) == sorted(p.name for p in copied)
     with pytest.raises(ValueError, match="not below --run-root"):
         keep.main(keep.KeepConfig(paths=(run,), run_root=tmp_path / "elsewhere", results=results))

@@ -7,7 +7,9 @@ chain; (c) `cvae`, random initialisation guided by one CVAE that was trained on 
 setting's data and keeps learning (carried from the chain's previous run, never frozen);
 (d) `both`, (b) and (c); (e) `no_her`, DDPG without HER. Setting 0 of (b) is (a)'s run and
 setting 0 of (d) is (c)'s. The last run of each chain is also evaluated on the task's standard
-goal distribution.
+goal distribution. A study that names `relative` parts adds (c') `cvae_relative`: (c) with a
+CVAE that sees only those parts (`agent.cvae.condition_on`: goal-relative features and no
+absolute positions), so that what it learnt in one setting meets the same inputs in the next.
 
 Where transfer is lost: every run of (c) and (d) evaluates its CVAE alone as a policy on its own
 setting (`cvae_own.json`) and on the next one, before anything is trained there
@@ -24,18 +26,21 @@ from experiments.config import TrainConfig
 from experiments.studies import Cell, Comparison, Evaluation, Study
 
 CONDITIONS = ("scratch", "best_earlier", "cvae", "both", "no_her")
+GUIDED = ("cvae", "both", "cvae_relative")
 LABELS = (
     ("scratch", "(a) scratch"),
     ("best_earlier", "(b) best earlier policy"),
     ("cvae", "(c) accumulating CVAE"),
+    ("cvae_relative", "(c') accumulating CVAE, goal-relative"),
     ("both", "(d) both"),
     ("no_her", "(e) no HER"),
 )
 STANDARD_EVAL = "standard_eval.json"
 DIAGNOSIS_EPISODES = 100
 COMPARISONS = (
-    *(Comparison(condition=c, baseline="scratch") for c in CONDITIONS[1:]),
+    *(Comparison(condition=c, baseline="scratch") for c in (*CONDITIONS[1:], "cvae_relative")),
     Comparison(condition="both", baseline="best_earlier"),
+    Comparison(condition="cvae_relative", baseline="cvae"),
 )
 
 
@@ -59,7 +64,7 @@ def diagnosis(condition: str, index: int, settings: tuple[str, ...]) -> tuple[Ev
     last = len(settings) - 1
     upcoming = (("goal_setting", settings[index + 1]),) if index < last else None
     found = []
-    if condition in ("cvae", "both"):
+    if condition in GUIDED:
         found.append(
             Evaluation(
                 file="cvae_own.json", episodes=DIAGNOSIS_EPISODES, policy="cvae", required=False
@@ -96,8 +101,12 @@ def goal_transfer_study(
     thresholds: tuple[float, ...],
     question: str,
     conditions: tuple[str, ...] = CONDITIONS,
+    relative: tuple[str, ...] = (),
 ) -> Study:
-    """The cells of every condition's chain over `settings`, in the order they can run."""
+    """The cells of every condition's chain over `settings`, in the order they can run; with
+    `relative` parts, (c') besides."""
+    if relative:
+        conditions = (*conditions, "cvae_relative")
     base = TrainConfig(
         task=task,
         epochs=schedule.epochs,
@@ -108,6 +117,9 @@ def goal_transfer_study(
         agent=schedule.agent,
     )
     guided = dataclasses.replace(schedule.guidance, enabled=True, init_from=())
+    seeing = {"cvae": guided, "both": guided}
+    if relative:
+        seeing["cvae_relative"] = dataclasses.replace(guided, condition_on=relative)
 
     def cell_name(condition: str, index: int) -> str:
         if index == 0:  # nothing earlier: (b) is (a)'s run and (d) is (c)'s
@@ -127,15 +139,15 @@ def goal_transfer_study(
             name_k = cell_name(condition, index)
             earlier = [cell_name(condition, k) for k in range(index)]
             agent = schedule.agent
-            if condition in ("cvae", "both"):
-                agent = dataclasses.replace(agent, cvae=guided)
+            if condition in seeing:
+                agent = dataclasses.replace(agent, cvae=seeing[condition])
             if condition == "no_her":
                 agent = dataclasses.replace(agent, replay_strategy="none")
             cell = Cell(
                 name=name_k,
                 config=dataclasses.replace(base, goal_setting=setting, agent=agent),
                 policy_from=tuple(earlier) if condition in ("best_earlier", "both") else (),
-                cvae_from=earlier[-1:] if condition in ("cvae", "both") else (),
+                cvae_from=tuple(earlier[-1:]) if condition in GUIDED else (),
                 condition=condition,
                 stratum=f"{index}_{setting}",
                 evaluations=((standard,) if index == last else ())

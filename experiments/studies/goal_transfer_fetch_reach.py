@@ -22,6 +22,8 @@ STUDY = goal_transfer_study(
         guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=1e-3, q_filter=True),
     ),
     thresholds=(0.9, 1.0),
+    # (c'): the CVAE sees the goal relative to the grip and the arm's own motion, no position.
+    relative=("goal_minus_achieved", "gripper_state", "grip_velp", "gripper_vel"),
     question="reach's five goal settings one after another: does the earlier policy, an "
     "accumulating CVAE, or both make the next setting faster to learn?",
 )

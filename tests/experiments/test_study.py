@@ -292,3 +292,22 @@ def test_an_optional_evaluation_is_made_where_its_hand_off_is_kept_and_never_ret
     config = json.loads((kept / "config.json").read_text())
     direct = evaluate_cvae(config, kept / study.CVAE, 2, own.seed_offset)
     assert record == {"episodes": 2, "success_rate": direct}
+
+
+def test_the_goal_relative_condition_is_a_chain_of_cvaes_that_see_only_their_parts():
+    import tasks
+    from agents.her.preprocessing import condition_size
+    from experiments import studies
+
+    reach = studies.get("goal_transfer_fetch_reach")
+    chain = [c for c in reach.cells if c.condition == "cvae_relative"]
+    assert [c.stratum for c in chain] == list(reach.strata)
+    parts = chain[0].config.agent.cvae.condition_on
+    assert "goal_minus_achieved" in parts and "grip_pos" not in parts
+    assert all(c.config.agent.cvae.condition_on == parts for c in chain)
+    assert [c.cvae_from for c in chain] == [(), *[(c.name,) for c in chain[:-1]]]
+    assert {"cvae_own.json", "cvae_next.json"} <= {e.file for e in chain[0].evaluations}
+    spec = tasks.load("fetch_reach").task.goal_spec
+    assert condition_size(spec, parts) == 10  # the goal offset 3, gripper 2 + 2, grip velocity 3
+    labels = {c.name for c in reach.comparisons}
+    assert {"cvae_relative vs scratch", "cvae_relative vs cvae"} <= labels

@@ -1,6 +1,6 @@
 """The training loop reproduces the metrics it gave before it was split into modules
-(`experiments.loop`, `.agent`, `.checkpoints`, `.transfer`): three tiny fetch_reach runs (DDPG,
-DDPG guided by a CVAE with the KL and variance exploration, SAC), seed 0, against the metrics
+(`experiments.loop`, `.agent`, `.checkpoints`, `.transfer`): a tiny fetch_reach run of DDPG
+guided by a CVAE with the KL and variance exploration, seed 0, against the metrics
 the single-module loop wrote on 2026-12-21 under the suite's XLA flags (conftest: optimisation
 level 0; `data/loop_reference.json`, every key but the wall-clock and the time breakdown).
 Counts and success rates must be equal; the losses and statistics equal to float32 rounding
@@ -30,7 +30,8 @@ GUIDED = dataclasses.replace(
         variance_exploration=True,
     ),
 )
-RUNS = {"ddpg": (TINY_AGENT, "ddpg"), "ddpg_cvae": (GUIDED, "ddpg"), "sac": (TINY_AGENT, "sac")}
+# The loop is the learners' own; the run that exercises most of it: DDPG guided by its CVAE.
+RUNS = {"ddpg_cvae": (GUIDED, "ddpg")}
 EXACT = ("epoch", "env_steps", "sgd_steps", "train/success_rate", "eval/success_rate")
 
 

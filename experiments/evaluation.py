@@ -37,15 +37,12 @@ def evaluate_policy(
         raise ValueError(f"policy must be 'actor' or 'cvae', got {policy!r}")
     payload = io.load_checkpoint(checkpoint)
     saved_config = payload.get("config", {})
-    try:
-        agent_config = saved_agent_config(saved_config, str(checkpoint))
-    except ValueError as error:
-        raise io.CheckpointError(str(error)) from None
+    agent_config = _agent_config(saved_config, checkpoint)
     if policy == "cvae" and not agent_config.cvae.enabled:
         raise ValueError(f"--policy cvae: the run of {checkpoint} has no CVAE")
-    options = env_kwargs(saved_config) if task_kwargs is None else task_kwargs
-    env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
-    agent = Agent(agent_config, env.goal_spec, saved_learner(saved_config))
+    env, agent = _env_and_agent(
+        task, saved_config, agent_config, episodes, seed, num_threads, task_kwargs
+    )
     state = agent.learner.init(jax.random.PRNGKey(0))
     saved = payload["state"]
     if not isinstance(saved, io.SavedTree):
@@ -79,20 +76,33 @@ def evaluate_cvae(
     Raises:
         ValueError: the run has no CVAE, or its settings are not this version's.
     """
-    try:
-        agent_config = saved_agent_config(saved_config, str(cvae))
-    except ValueError as error:
-        raise io.CheckpointError(str(error)) from None
+    agent_config = _agent_config(saved_config, cvae)
     if not agent_config.cvae.enabled:
         raise ValueError(f"the run of {cvae} has no CVAE")
     # A CVAE from a file: the agent's CVAE conditions on the file's own statistics.
     carried = dataclasses.replace(agent_config.cvae, init_from=(str(cvae),))
     agent_config = dataclasses.replace(agent_config, cvae=carried)
-    options = env_kwargs(saved_config) if task_kwargs is None else task_kwargs
     task = saved_config["task"]
-    env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
-    agent = Agent(agent_config, env.goal_spec, saved_learner(saved_config))
+    env, agent = _env_and_agent(
+        task, saved_config, agent_config, episodes, seed, num_threads, task_kwargs
+    )
     state = load_cvae_into(agent.learner.init(jax.random.PRNGKey(0)), agent, cvae, task)
     params = policy_params(state)
     _, success, _ = collect(env, agent, params, jax.random.PRNGKey(seed), False, agent.cvae_act)
     return float(np.mean(success, dtype=np.float64))
+
+
+def _agent_config(saved_config: dict, what: pathlib.Path):
+    """The agent settings of a saved run's config, a bad one a CheckpointError naming `what`."""
+    try:
+        return saved_agent_config(saved_config, str(what))
+    except ValueError as error:
+        raise io.CheckpointError(str(error)) from None
+
+
+def _env_and_agent(task, saved_config, agent_config, episodes, seed, num_threads, task_kwargs):
+    """One batch of `episodes` evaluation environments of `task` (the run's own settings, or
+    `task_kwargs`) and the run's learner for them."""
+    options = env_kwargs(saved_config) if task_kwargs is None else task_kwargs
+    env = BatchedGoalEnv(task, episodes, seed=seed, num_threads=num_threads, **options)
+    return env, Agent(agent_config, env.goal_spec, saved_learner(saved_config))

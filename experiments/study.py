@@ -57,29 +57,25 @@ class Where:
         return self.results / owner / cell.config.task / cell.name / f"seed_{seed}"
 
 
-def handoffs(study: Study) -> dict[str, tuple[str, ...]]:
-    """cell name -> the hand-off files its kept copy holds (`POLICY`, `CVAE`): the policy of a
-    cell that others start from or that is evaluated, the CVAE of one that is carried."""
-    out: dict[str, set] = {cell.name: set() for cell in study.cells}
+def handed_on(study: Study) -> dict[str, set[str]]:
+    """cell name -> its hand-offs that later cells read (its best policy, its CVAE)."""
+    out: dict[str, set[str]] = {cell.name: set() for cell in study.cells}
     for cell in study.cells:
         for name in cell.policy_from:
             out[name].add(POLICY)
         for name in cell.cvae_from:
             out[name].add(CVAE)
+    return out
+
+
+def handoffs(study: Study) -> dict[str, tuple[str, ...]]:
+    """cell name -> the hand-off files its kept copy may hold (`POLICY`, `CVAE`): those later
+    cells read, and those its evaluations read (to evaluate a kept copy)."""
+    out = handed_on(study)
+    for cell in study.cells:
         for evaluation in cell.evaluations:
             out[cell.name].add(reads(evaluation))
     return {name: tuple(sorted(files)) for name, files in out.items()}
-
-
-def _handed_on(study: Study, cell: Cell) -> set[str]:
-    """The hand-offs of `cell` that later cells read (its best policy, its CVAE)."""
-    files = set()
-    for other in study.cells:
-        if cell.name in other.policy_from:
-            files.add(POLICY)
-        if cell.name in other.cvae_from:
-            files.add(CVAE)
-    return files
 
 
 def reads(evaluation: Evaluation) -> str:
@@ -141,6 +137,8 @@ class Step:
     seed: int
     action: str
     why: str = ""
+    evaluations: tuple[str, ...] = ()
+    """With "evaluate": the evaluation files to make."""
 
     @property
     def key(self) -> str:
@@ -212,7 +210,7 @@ def plan(
         HandoffError: a kept hand-off that handoff.json lists is missing or damaged.
         StudyChanged: a kept run is another run than its cell declares.
     """
-    files = handoffs(study)
+    files, read_later = handoffs(study), handed_on(study)
     runs = pairs(study, seeds, only)
     dependents: dict[str, list[str]] = {key(cell.name, seed): [] for cell, seed in runs}
     for cell, seed in runs:
@@ -226,7 +224,7 @@ def plan(
         needs_files = tuple(
             f
             for f in files[cell.name]
-            if (waited_on and f in _handed_on(study, cell))
+            if (waited_on and f in read_later[cell.name])
             or any(e.required and reads(e) == f for e in missing)
         )
         missing = [e.file for e in missing if e.required or handoff_present(kept, (reads(e),))]
@@ -241,7 +239,7 @@ def plan(
         elif not handoff_present(kept, needs_files):
             step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
         elif missing:
-            step = Step(cell, seed, "evaluate", ", ".join(missing))
+            step = Step(cell, seed, "evaluate", ", ".join(missing), tuple(missing))
         else:
             step = Step(cell, seed, "kept")
         action[key(cell.name, seed)] = step
@@ -365,10 +363,9 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
     """One job of the grid: trains (or resumes) and keeps a cell, or evaluates a kept one."""
     cell, seed = step.cell, step.seed
     kept = where.kept_dir(study, cell, seed)
-    files = handoffs(study)[cell.name]
     if step.action == "evaluate":
         for evaluation in cell.evaluations:
-            if not (kept / evaluation.file).exists() and evaluation.file in step.why.split(", "):
+            if evaluation.file in step.evaluations:
                 evaluate(seed, evaluation, kept, kept)
         return str(kept)
     config = cell_config(study, cell, seed, where)
@@ -380,7 +377,7 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
         if not (run / evaluation.file).exists():
             evaluate(seed, evaluation, run, run)
     # Its evaluations are made: it keeps only what later cells read.
-    keep_cell(run, kept, tuple(f for f in files if f in _handed_on(study, cell)))
+    keep_cell(run, kept, tuple(sorted(handed_on(study)[cell.name])))
     return str(kept)
 
 

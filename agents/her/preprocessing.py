@@ -74,7 +74,7 @@ def cvae_condition(parts, params, observation, goal):
     for name in names:
         offset, size = known[name]
         if name == GOAL_RELATIVE:  # both in the goal's normalised scale: the means cancel
-            start = condition_parts(parts.goal_spec)[parts.goal_spec.achieved_field][0]
+            start = known[parts.goal_spec.achieved_field][0]
             achieved = observation[..., start : start + size]
             clip, eps = config.clip_obs, config.norm_eps
             achieved = normalization.normalize(

@@ -28,8 +28,10 @@ def arms_study(
     name: str,
     question: str,
     arms: tuple[Cell, ...],
-    comparisons: tuple[tuple[str, str], ...],
+    comparisons: tuple[tuple[str, str], ...] = (),
     thresholds: tuple[float, ...] = (0.5, 0.9),
+    seeds: tuple[int, ...] = (0, 1, 2),
+    sections: tuple[str, ...] = (),
 ) -> Study:
     """A study of `arms` (each its own condition, on its task's stratum) and the comparisons
     (condition, baseline) between them."""
@@ -45,4 +47,6 @@ def arms_study(
         cells=cells,
         thresholds=thresholds,
         comparisons=tuple(Comparison(condition=c, baseline=b) for c, b in comparisons),
+        seeds=seeds,
+        sections=sections,
     )

@@ -6,7 +6,8 @@ the report shows them, and that the two grids learnt alike."""
 
 from agents.config import AgentConfig
 from experiments.config import TrainConfig
-from experiments.studies import Cell, Comparison, Study
+from experiments.studies import Cell
+from experiments.studies._arms import arms_study
 
 RUN = TrainConfig(
     task="fetch_reach",
@@ -18,15 +19,12 @@ RUN = TrainConfig(
     agent=AgentConfig(batch_size=256),
 )
 
-STUDY = Study(
+STUDY = arms_study(
     name="ray_bench",
     question="fetch_reach: how much sooner does a grid of 8 runs finish on Ray (2 workers x 1 "
     "thread) than one run after another (2 threads each), with the same results?",
-    cells=tuple(
-        Cell(name=name, config=RUN, condition=name, stratum="fetch_reach")
-        for name in ("sequential", "ray")
-    ),
+    arms=(Cell(name="sequential", config=RUN), Cell(name="ray", config=RUN)),
+    comparisons=(("ray", "sequential"),),
     seeds=tuple(range(8)),
-    comparisons=(Comparison(condition="ray", baseline="sequential"),),
     sections=("wall_clock",),
 )

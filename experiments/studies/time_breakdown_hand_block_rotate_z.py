@@ -6,7 +6,8 @@ import dataclasses
 
 from experiments import presets
 from experiments.config import TrainConfig
-from experiments.studies import Cell, Study
+from experiments.studies import Cell
+from experiments.studies._arms import arms_study
 
 PROBE = TrainConfig(task="hand_block_rotate_z", epochs=2, video=None)
 
@@ -17,17 +18,14 @@ def probe(preset: str, **agent) -> TrainConfig:
     return dataclasses.replace(config, agent=dataclasses.replace(config.agent, **agent))
 
 
-STUDY = Study(
+STUDY = arms_study(
     name="time_breakdown_hand_block_rotate_z",
     question="hand_block_rotate_z: how much of an epoch is physics, acting and learning, for "
     "the published recipe, the fast one and the fast one with 80 SGD steps a cycle?",
-    cells=tuple(
-        Cell(name=name, config=config, condition=name, stratum="hand_block_rotate_z")
-        for name, config in (
-            ("published", probe("published")),
-            ("fast", probe("fast")),
-            ("h128s80", probe("fast", n_batches=80)),
-        )
+    arms=(
+        Cell(name="published", config=probe("published")),
+        Cell(name="fast", config=probe("fast")),
+        Cell(name="h128s80", config=probe("fast", n_batches=80)),
     ),
     seeds=(0,),
     sections=("time",),

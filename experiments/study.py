@@ -157,7 +157,8 @@ def needed(step_cell: Cell, seed: int) -> list[str]:
 def pairs(
     study: Study, seeds: tuple[int, ...], only: tuple[str, ...] | None = None
 ) -> list[tuple[Cell, int]]:
-    """The (cell, seed) runs of `seeds` (of the cells `only`, when given), and the runs they
+    """The (cell, seed) runs of `seeds` (of the cells `only`, when given: a cell's name, or the
+    part of it before a `/`, as a goal-transfer condition's whole chain), and the runs they
     need (a chain's earlier cells, a shared source run of another seed), seed by seed (every
     cell's seed 0, then seed 1, ...: the arms of a study are interleaved, so the machine's load
     falls on each alike), each after the runs it needs.
@@ -165,15 +166,20 @@ def pairs(
     Raises:
         ValueError: `only` names a cell the study has not.
     """
+
+    def chosen(cell: Cell, name: str) -> bool:
+        return cell.name == name or cell.name.startswith(f"{name}/")
+
     for name in only or ():
-        if name not in {cell.name for cell in study.cells}:
+        if not any(chosen(cell, name) for cell in study.cells):
             known = ", ".join(cell.name for cell in study.cells)
             raise ValueError(f"study {study.name} has no cell {name!r}; its cells: {known}")
     wanted = {
         key(cell.name, seed)
         for cell in study.cells
         for seed in seeds
-        if (cell.seeds is None or seed in cell.seeds) and (only is None or cell.name in only)
+        if (cell.seeds is None or seed in cell.seeds)
+        and (only is None or any(chosen(cell, name) for name in only))
     }
     for cell in reversed(study.cells):  # the runs they need, transitively
         for seed in {int(k.rsplit("_", 1)[1]) for k in wanted if k.startswith(f"{cell.name}/")}:
@@ -472,7 +478,8 @@ class StudyConfig(grid.RayOptions):
     seeds: tuple[int, ...] | None = None
     """Seeds (default: the study's own)."""
     cells: tuple[str, ...] | None = None
-    """Only these cells (and the cells they need); default: every cell."""
+    """Only these cells (and the cells they need): a cell's name, or its part before a `/` (a
+    goal-transfer condition's whole chain, as `cvae`); default: every cell."""
     plan: bool = False
     """Print what would train, what is kept and what waits for what; train nothing."""
     report_only: bool = False

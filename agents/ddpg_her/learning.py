@@ -113,15 +113,27 @@ def init(parts: Parts, key) -> TrainingState:
     )
 
 
-def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key):
+def kl_samples(parts: Parts, state: TrainingState, condition, key):
+    """The `kl_samples` CVAE samples `[M, B, A]` of the moment-matched KL (the CVAE gets no
+    gradient); None for the Monte-Carlo estimate, which samples pi~ instead."""
+    cvae_config = parts.config.cvae
+    if cvae_config.kl_estimator != "moment":
+        return None
+    params = jax.lax.stop_gradient(state.cvae_state.params)
+    return parts.cvae.sample(params, condition, key, cvae_config.kl_samples)
+
+
+def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key, samples=None):
     """KL(pi~ || p(a | s, g)) per example `[B]`, pi~ = N(mu, policy_std^2); the CVAE gets no
-    gradient. Estimators: closed form against a moment-matched Gaussian of CVAE samples, or
-    Monte Carlo with log p from the IWAE bound."""
+    gradient. Estimators: closed form against a moment-matched Gaussian of CVAE samples (the
+    step's `samples`, or drawn here with `key`), or Monte Carlo with log p from the IWAE
+    bound."""
     cvae, cvae_config = parts.cvae, parts.config.cvae
     cvae_params = jax.lax.stop_gradient(cvae_params)
     std = cvae_config.policy_std
     if cvae_config.kl_estimator == "moment":
-        samples = cvae.sample(cvae_params, condition, key, cvae_config.kl_samples)
+        if samples is None:
+            samples = cvae.sample(cvae_params, condition, key, cvae_config.kl_samples)
         return cvae_losses.moment_matched_kl(
             policy_mean, std, samples, min_std=cvae_config.kl_min_std
         )
@@ -132,16 +144,13 @@ def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key):
     return cvae_losses.monte_carlo_kl(policy_mean, std, log_prob, key, cvae_config.kl_samples)
 
 
-def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key):
-    """`(Q(s, g, a_cvae), Q(s, g, mu(s, g)))` `[B]` of the Q-filter: the critic's rating of
-    the CVAE's mean action (of `kl_samples` samples) and of the actor's current action."""
-    networks = parts.networks
-    prior = prior_action(parts, jax.lax.stop_gradient(state.cvae_state.params), condition, key)
-    actor_action = networks.actor_apply(state.actor_params, inputs)
-    return (
-        networks.critic_apply(state.critic_params, inputs, prior),
-        networks.critic_apply(state.critic_params, inputs, actor_action),
-    )
+def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key, samples=None):
+    """Q(s, g, a_cvae) `[B]`, the critic's rating of the CVAE's mean action (of the step's KL
+    `samples`, or of `kl_samples` drawn with `key`): the Q-filter's side of the prior. The
+    actor's side, Q(s, g, mu(s, g)), comes from the actor loss's own forward pass."""
+    params = jax.lax.stop_gradient(state.cvae_state.params)
+    prior = prior_action(parts, params, condition, key, samples)
+    return parts.networks.critic_apply(state.critic_params, inputs, prior)
 
 
 def critic_target(parts: Parts, state: TrainingState, next_inputs, reward):
@@ -153,13 +162,14 @@ def critic_target(parts: Parts, state: TrainingState, next_inputs, reward):
 
 
 def critic_pull(parts: Parts, critic_params, inputs, action):
-    """`(sum of Q(s, g, a) over the batch, dQ/da [B, A])` at `action`: the critic's pull on
-    the actor's action, what the DPG loss follows."""
+    """`((sum of Q(s, g, a) over the batch, Q [B]), dQ/da [B, A])` at `action`: the critic's
+    pull on the actor's action, what the DPG loss follows, and its rating per state."""
 
     def q_sum(a):
-        return jnp.sum(parts.networks.critic_apply(critic_params, inputs, a))
+        q = parts.networks.critic_apply(critic_params, inputs, a)
+        return jnp.sum(q), q
 
-    return jax.value_and_grad(q_sum)(action)
+    return jax.value_and_grad(q_sum, has_aux=True)(action)
 
 
 def actor_loss(
@@ -171,9 +181,12 @@ def actor_loss(
     alpha,
     kl_key,
     q_filter=None,
+    samples=None,
 ):
     """The actor's loss: -Q + action L2 (baselines), plus alpha x the policy KL to the CVAE
-    on the CVAE's rows (Q-filtered where `q_filter` gives the critic's two ratings).
+    on the CVAE's rows (from the step's CVAE `samples` where drawn; Q-filtered where
+    `q_filter` gives the critic's rating of the prior's action, against this pass's own
+    rating of the actor's).
 
     Returns:
         `(loss, (mean Q of the policy, policy KL, share kept by the Q-filter, saturated [A]))`.
@@ -182,15 +195,17 @@ def actor_loss(
     rows = slice(None, config.cvae.batch_size)
     action = networks.actor_apply(actor_params, inputs)
 
-    q_policy, dq_da = critic_pull(parts, state.critic_params, inputs, action)
+    (q_policy, q_actor), dq_da = critic_pull(parts, state.critic_params, inputs, action)
     loss = losses.policy_loss(action, dq_da, config.action_l2, config.max_u)
     kl, kept = jnp.zeros(()), jnp.ones(())
     if parts.use_kl:
-        per_state = policy_kl(parts, state.cvae_state.params, condition, action[rows], kl_key)
+        params = state.cvae_state.params
+        per_state = policy_kl(parts, params, condition, action[rows], kl_key, samples)
         kl = jnp.mean(per_state)
         term = kl
         if q_filter is not None:
-            term, kept = cvae_losses.q_filtered_mean(per_state, *q_filter)
+            q_actor = jax.lax.stop_gradient(q_actor[rows])
+            term, kept = cvae_losses.q_filtered_mean(per_state, q_filter, q_actor)
         loss = loss + alpha * term
     # Actions pinned at the tanh's bounds pass (almost) no gradient back to the actor.
     saturated = jnp.mean(jnp.abs(action) > SATURATED * config.max_u, axis=0)
@@ -215,15 +230,17 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         q = networks.critic_apply(critic_params, inputs, batch.action)
         return her_losses.critic_loss(q, target), q
 
-    guided = training.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
-    rows, condition, alpha, q_filter = guided
+    guided = training.guidance_inputs(
+        parts, state, inputs, batch, kl_key, q_filter_values, kl_samples
+    )
+    rows, condition, alpha, q_filter, samples = guided
 
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
         state.critic_params
     )
     (loss_actor, (q_policy, kl, kept, saturated)), actor_grads = jax.value_and_grad(
         actor_loss, argnums=1, has_aux=True
-    )(parts, state.actor_params, state, inputs, condition, alpha, kl_key, q_filter)
+    )(parts, state.actor_params, state, inputs, condition, alpha, kl_key, q_filter, samples)
     critic_updates, critic_opt_state = parts.critic_optimizer.update(
         critic_grads, state.critic_opt_state
     )

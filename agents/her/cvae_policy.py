@@ -9,11 +9,13 @@ import jax.numpy as jnp
 from agents.her.preprocessing import cvae_condition
 
 
-def prior_action(parts, cvae_params, condition, key):
+def prior_action(parts, cvae_params, condition, key, samples=None):
     """The clipped mean of `kl_samples` actions drawn from p(a | s, g) (the mean the
-    moment-matched KL pulls the actor toward), `[B, A]`."""
+    moment-matched KL pulls the actor toward), `[B, A]`; of `samples` `[M, B, A]` where
+    they are drawn already."""
     config = parts.config
-    samples = parts.cvae.sample(cvae_params, condition, key, config.cvae.kl_samples)
+    if samples is None:
+        samples = parts.cvae.sample(cvae_params, condition, key, config.cvae.kl_samples)
     return jnp.clip(jnp.mean(samples, axis=0), -config.max_u, config.max_u)
 
 

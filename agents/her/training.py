@@ -84,18 +84,27 @@ def step_metrics(critic_loss, actor_loss, q, q_policy, target, saturated, batch)
 
 class Guidance(NamedTuple):
     """What one SGD step's CVAE and KL term work on: the CVAE's rows of the batch (the first
-    `cvae.batch_size`, a random subset; all by default), their condition, alpha, and the
-    critic's two ratings of the Q-filter (or None)."""
+    `cvae.batch_size`, a random subset; all by default), their condition, alpha, what the
+    learner's Q-filter needs (or None), and the CVAE samples of its KL (or None)."""
 
     rows: slice
     condition: jax.Array
     alpha: jax.Array
-    q_filter: tuple | None
+    q_filter: object
+    samples: jax.Array | None = None
 
 
-def guidance_inputs(parts, state, inputs, batch, key, q_filter_values) -> Guidance:
-    """The `Guidance` of one SGD step; `q_filter_values(parts, state, inputs, condition, key)`
-    is the learner's own rating of the CVAE's and the actor's actions."""
+def guidance_inputs(parts, state, inputs, batch, key, q_filter_values, kl_samples=None) -> Guidance:
+    """The `Guidance` of one SGD step.
+
+    Args:
+        key: the KL's key.
+        q_filter_values: `(parts, state, inputs, condition, key, samples) -> what the learner's
+            Q-filter needs`, the learner's own rating of the CVAE's action.
+        kl_samples: `(parts, state, condition, key) -> [M, B', A]`: where the learner's KL is
+            estimated from CVAE samples (DDPG's moment form), they are drawn once here, with
+            `key`, and the Q-filter rates their mean: one set of CVAE samples a step.
+    """
     cvae_config = parts.config.cvae
     rows = slice(None, cvae_config.batch_size)
     condition = jax.lax.stop_gradient(
@@ -104,13 +113,14 @@ def guidance_inputs(parts, state, inputs, batch, key, q_filter_values) -> Guidan
         else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
     )
     alpha = guidance.kl_weight(parts.config, state) if parts.use_kl else 0.0
+    samples = kl_samples(parts, state, condition, key) if parts.use_kl and kl_samples else None
     q_filter = None
     if parts.use_kl and cvae_config.q_filter:
         # States where the critic does not rate the prior's action higher get no KL.
         q_filter = q_filter_values(
-            parts, state, inputs[rows], condition, jax.random.fold_in(key, 1)
+            parts, state, inputs[rows], condition, jax.random.fold_in(key, 1), samples
         )
-    return Guidance(rows, condition, alpha, q_filter)
+    return Guidance(rows, condition, alpha, q_filter, samples)
 
 
 def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept):

@@ -144,9 +144,10 @@ def policy_kl(parts: Parts, cvae_params, policy, condition, key):
     return cvae_losses.sampled_kl(policy, log_prob, key, parts.config.cvae.kl_samples)
 
 
-def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key):
+def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key, samples=None):
     """`(Q(s, g, a_cvae), Q(s, g, mode of pi))` `[B]` of the Q-filter, each the minimum of
-    the twin critics; a_cvae is the mean of `kl_samples` CVAE samples."""
+    the twin critics; a_cvae is the mean of `kl_samples` CVAE samples (SAC's KL samples pi,
+    not the CVAE, so `samples` is None here)."""
     networks = parts.networks
     prior = prior_action(parts, jax.lax.stop_gradient(state.cvae_state.params), condition, key)
     actor_action = mode(parts, state.actor_params, inputs)
@@ -238,7 +239,7 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
         return losses.critic_loss(q, target), q
 
     guided = training.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
-    rows, condition, alpha, q_filter = guided
+    rows, condition, alpha, q_filter, _ = guided
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
         state.critic_params
     )

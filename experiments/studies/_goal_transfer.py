@@ -26,22 +26,38 @@ from experiments.config import TrainConfig
 from experiments.studies import Cell, Comparison, Evaluation, Study
 
 CONDITIONS = ("scratch", "best_earlier", "cvae", "both", "no_her")
-GUIDED = ("cvae", "both", "cvae_relative")
 LABELS = (
     ("scratch", "(a) scratch"),
     ("best_earlier", "(b) best earlier policy"),
     ("cvae", "(c) accumulating CVAE"),
-    ("cvae_relative", "(c') accumulating CVAE, goal-relative"),
     ("both", "(d) both"),
     ("no_her", "(e) no HER"),
 )
 STANDARD_EVAL = "standard_eval.json"
 DIAGNOSIS_EPISODES = 100
 COMPARISONS = (
-    *(Comparison(condition=c, baseline="scratch") for c in (*CONDITIONS[1:], "cvae_relative")),
+    *(Comparison(condition=c, baseline="scratch") for c in CONDITIONS[1:]),
     Comparison(condition="both", baseline="best_earlier"),
-    Comparison(condition="cvae_relative", baseline="cvae"),
 )
+
+
+@dataclasses.dataclass(frozen=True, kw_only=True)
+class Variant:
+    """A further guided condition: (c), or (d) with `policy`, whose CVAE settings differ by
+    `changes`. It keeps its own chain (its CVAE is carried from its own earlier run) and is
+    compared with (a), with the condition it varies, and with each of `compared_with`."""
+
+    name: str
+    label: str
+    changes: tuple[tuple[str, object], ...]
+    """`CVAEConfig` fields and their values, over the study's `guidance`."""
+    policy: bool = False
+    """Also start from the best earlier policy, as (d) does."""
+    compared_with: tuple[str, ...] = ()
+
+    @property
+    def varies(self) -> str:
+        return "both" if self.policy else "cvae"
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -58,13 +74,15 @@ class Schedule:
     """The CVAE of the guided conditions (its `enabled` and `init_from` are set per cell)."""
 
 
-def diagnosis(condition: str, index: int, settings: tuple[str, ...]) -> tuple[Evaluation, ...]:
+def diagnosis(
+    condition: str, guided: bool, index: int, settings: tuple[str, ...]
+) -> tuple[Evaluation, ...]:
     """The evaluations of where transfer is lost (the module's docstring) for `condition`'s run
-    of setting `index`."""
+    of setting `index`; `guided`: the condition has a CVAE."""
     last = len(settings) - 1
     upcoming = (("goal_setting", settings[index + 1]),) if index < last else None
     found = []
-    if condition in GUIDED:
+    if guided:
         found.append(
             Evaluation(
                 file="cvae_own.json", episodes=DIAGNOSIS_EPISODES, policy="cvae", required=False
@@ -101,12 +119,15 @@ def goal_transfer_study(
     thresholds: tuple[float, ...],
     question: str,
     conditions: tuple[str, ...] = CONDITIONS,
-    relative: tuple[str, ...] = (),
+    variants: tuple[Variant, ...] = (),
+    seeds: tuple[int, ...] = (0, 1, 2),
 ) -> Study:
-    """The cells of every condition's chain over `settings`, in the order they can run; with
-    `relative` parts, (c') besides."""
-    if relative:
-        conditions = (*conditions, "cvae_relative")
+    """The cells of every condition's chain over `settings`, in the order they can run, and of
+    every variant's."""
+    for variant in variants:
+        if variant.name in conditions or variant.varies not in conditions:
+            raise ValueError(f"variant {variant.name!r}: a new name over a condition of the study")
+    conditions = (*conditions, *(v.name for v in variants))
     base = TrainConfig(
         task=task,
         epochs=schedule.epochs,
@@ -118,8 +139,8 @@ def goal_transfer_study(
     )
     guided = dataclasses.replace(schedule.guidance, enabled=True, init_from=())
     seeing = {"cvae": guided, "both": guided}
-    if relative:
-        seeing["cvae_relative"] = dataclasses.replace(guided, condition_on=relative)
+    seeing |= {v.name: dataclasses.replace(guided, **dict(v.changes)) for v in variants}
+    with_policy = {"best_earlier", "both", *(v.name for v in variants if v.policy)}
 
     def cell_name(condition: str, index: int) -> str:
         if index == 0:  # nothing earlier: (b) is (a)'s run and (d) is (c)'s
@@ -146,12 +167,12 @@ def goal_transfer_study(
             cell = Cell(
                 name=name_k,
                 config=dataclasses.replace(base, goal_setting=setting, agent=agent),
-                policy_from=tuple(earlier) if condition in ("best_earlier", "both") else (),
-                cvae_from=tuple(earlier[-1:]) if condition in GUIDED else (),
+                policy_from=tuple(earlier) if condition in with_policy else (),
+                cvae_from=tuple(earlier[-1:]) if condition in seeing else (),
                 condition=condition,
                 stratum=f"{index}_{setting}",
                 evaluations=((standard,) if index == last else ())
-                + diagnosis(condition, index, settings),
+                + diagnosis(condition, condition in seeing, index, settings),
             )
             if name_k in cells:  # setting 0 of (b) or (d): the same run, now in two chains
                 evaluations = tuple(dict.fromkeys((*cells[name_k].evaluations, *cell.evaluations)))
@@ -161,7 +182,13 @@ def goal_transfer_study(
         name=name,
         question=question,
         cells=tuple(cells.values()),
+        seeds=seeds,
         thresholds=thresholds,
-        comparisons=tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions)),
-        labels=LABELS,
+        comparisons=tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions))
+        + tuple(
+            Comparison(condition=v.name, baseline=baseline)
+            for v in variants
+            for baseline in ("scratch", v.varies, *v.compared_with)
+        ),
+        labels=LABELS + tuple((v.name, v.label) for v in variants),
     )

@@ -3,7 +3,11 @@ CVAE make the next goal setting faster to learn?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from experiments.studies._goal_transfer import Schedule, goal_transfer_study
+from experiments.studies._goal_transfer import Schedule, Variant, goal_transfer_study
+
+# What the goal-relative CVAE sees: the goal relative to the grip and the arm's own motion, no
+# position.
+RELATIVE = ("goal_minus_achieved", "gripper_state", "grip_velp", "gripper_vel")
 
 STUDY = goal_transfer_study(
     name="goal_transfer_fetch_reach",
@@ -22,8 +26,23 @@ STUDY = goal_transfer_study(
         guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=1e-3, q_filter=True),
     ),
     thresholds=(0.9, 1.0),
-    # (c'): the CVAE sees the goal relative to the grip and the arm's own motion, no position.
-    relative=("goal_minus_achieved", "gripper_state", "grip_velp", "gripper_vel"),
+    seeds=(0, 1, 2, 3, 4),  # reach is cheap
+    variants=(
+        Variant(
+            name="cvae_relative",
+            label="(c') accumulating CVAE, goal-relative",
+            changes=(("condition_on", RELATIVE),),
+        ),
+        # (c') acts well on the next setting before training there, and its guidance does not
+        # make the learner faster: (c'') also lets it act 30 % of the behaviour steps, so the
+        # replay holds its successes.
+        Variant(
+            name="cvae_explore",
+            label="(c'') goal-relative CVAE, also an explorer",
+            changes=(("condition_on", RELATIVE), ("prior_eps", 0.3)),
+            compared_with=("cvae_relative",),
+        ),
+    ),
     question="reach's five goal settings one after another: does the earlier policy, an "
     "accumulating CVAE, or both make the next setting faster to learn?",
 )

@@ -301,25 +301,25 @@ def test_actor_loss_adds_the_kl_only_where_the_q_filter_keeps_the_state():
     guided, _ = loss(0.5, None)
     assert float(kl) > 0 and float(kept) == 1.0
     assert float(guided) == pytest.approx(float(plain) + 0.5 * float(kl), rel=1e-5)
-    higher, lower = jnp.ones(batch_size), jnp.zeros(batch_size)
+    # The Q-filter gets the critic's rating of the prior's action; the actor's own comes from
+    # the loss's forward pass (Q is at most 0 here: rewards are -1 or 0).
+    higher, lower = jnp.full(batch_size, 1e9), jnp.full(batch_size, -1e9)
     # The critic prefers the actor's action everywhere: no KL at all, nothing pulls.
-    filtered, (_, _, kept, _) = loss(0.5, (lower, higher))
+    filtered, (_, _, kept, _) = loss(0.5, lower)
     assert float(kept) == 0.0 and float(filtered) == pytest.approx(float(plain), rel=1e-6)
     grad_plain = jax.grad(
         lambda p: learning.actor_loss(parts, p, state, inputs, condition, 0.0, key, None)[0]
     )(state.actor_params)
     grad_filtered = jax.grad(
-        lambda p: learning.actor_loss(
-            parts, p, state, inputs, condition, 0.5, key, (lower, higher)
-        )[0]
+        lambda p: learning.actor_loss(parts, p, state, inputs, condition, 0.5, key, lower)[0]
     )(state.actor_params)
     for a, b in zip(jax.tree.leaves(grad_plain), jax.tree.leaves(grad_filtered)):
         np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7)
     # The prior is preferred everywhere: the whole KL counts.
-    kept_all, (_, _, kept, _) = loss(0.5, (higher, lower))
+    kept_all, (_, _, kept, _) = loss(0.5, higher)
     assert float(kept) == 1.0 and float(kept_all) == pytest.approx(float(guided), rel=1e-5)
     # Jitted and not agree.
-    jitted = jax.jit(loss)(0.5, (higher, lower))[0]
+    jitted = jax.jit(loss)(0.5, higher)[0]
     assert float(jitted) == pytest.approx(float(kept_all), rel=1e-5)
 
 
@@ -336,10 +336,8 @@ def test_the_learner_parts_run_alone_jitted_and_not():
         target,
         rtol=1e-6,
     )
-    q_prior, q_actor = learning.q_filter_values(
-        parts, state, inputs, condition, jax.random.PRNGKey(0)
-    )
-    assert q_prior.shape == q_actor.shape == (32,)
+    q_prior = learning.q_filter_values(parts, state, inputs, condition, jax.random.PRNGKey(0))
+    assert q_prior.shape == (32,)
     # alpha's tuning: up while the KL exceeds its target, down below, inside its range.
     up = guidance.tuned_log_alpha(jnp.zeros(()), 3.0, 1.0, 0.1)
     down = guidance.tuned_log_alpha(jnp.zeros(()), 0.0, 1.0, 0.1)
@@ -352,11 +350,13 @@ def test_the_learner_parts_run_alone_jitted_and_not():
     for a, b in zip(jax.tree.leaves(stepped), jax.tree.leaves(jitted)):
         np.testing.assert_allclose(a, b, rtol=2e-4, atol=2e-5)
     # The Q-filter's share is that of the states where the critic rates the prior's action
-    # above the actor's, with the key the step draws the prior's samples from.
+    # (the mean of the KL's own CVAE samples, drawn with the step's KL key) above the actor's.
     kl_key = jax.random.split(state.key, 3)[2]
-    q_prior, q_actor = learning.q_filter_values(
-        parts, state, inputs, condition, jax.random.fold_in(kl_key, 1)
-    )
+    samples = learning.kl_samples(parts, state, condition, kl_key)
+    assert samples.shape == (parts.config.cvae.kl_samples, 32, 4)
+    q_prior = learning.q_filter_values(parts, state, inputs, condition, None, samples)
+    actor_action = parts.networks.actor_apply(state.actor_params, inputs)
+    q_actor = parts.networks.critic_apply(state.critic_params, inputs, actor_action)
     share = float(np.mean(np.asarray(q_prior) > np.asarray(q_actor)))
     assert float(metrics["cvae/q_filter_fraction"]) == pytest.approx(share, abs=1e-6)
     assert float(stepped.kl_log_alpha) != float(state.kl_log_alpha)

@@ -311,3 +311,42 @@ def test_the_goal_relative_condition_is_a_chain_of_cvaes_that_see_only_their_par
     assert condition_size(spec, parts) == 10  # the goal offset 3, gripper 2 + 2, grip velocity 3
     labels = {c.name for c in reach.comparisons}
     assert {"cvae_relative vs scratch", "cvae_relative vs cvae"} <= labels
+
+
+def test_a_variant_is_its_own_chain_and_a_condition_names_its_whole_chain():
+    from experiments import studies
+    from experiments.studies._goal_transfer import Variant, goal_transfer_study
+
+    reach = studies.get("goal_transfer_fetch_reach")
+    explore = [c for c in reach.cells if c.condition == "cvae_explore"]
+    relative = [c for c in reach.cells if c.condition == "cvae_relative"]
+    assert len(explore) == len(reach.strata)
+    assert all(c.config.agent.cvae.prior_eps == 0.3 for c in explore)
+    assert all(c.config.agent.cvae.prior_eps == 0.0 for c in relative)
+    assert explore[0].config.agent.cvae.condition_on == relative[0].config.agent.cvae.condition_on
+    assert [c.cvae_from for c in explore] == [(), *[(c.name,) for c in explore[:-1]]]
+    assert {"cvae_explore vs cvae_relative", "cvae_explore vs cvae"} <= {
+        c.name for c in reach.comparisons
+    }
+    # `--cells cvae_explore`: that chain and nothing else (it needs no other condition's run).
+    chosen = study.pairs(reach, (0,), only=("cvae_explore",))
+    assert [cell.name for cell, _ in chosen] == [c.name for c in explore]
+    with pytest.raises(ValueError, match="has no cell 'cvae_explor'"):
+        study.pairs(reach, (0,), only=("cvae_explor",))
+    # A variant must have a new name and vary a condition the study has.
+    with pytest.raises(ValueError, match="variant 'cvae'"):
+        goal_transfer_study(
+            name="x",
+            task="fetch_reach",
+            settings=("far_left",),
+            schedule=_schedule(),
+            thresholds=(0.9,),
+            question="?",
+            variants=(Variant(name="cvae", label="(c)", changes=()),),
+        )
+
+
+def _schedule():
+    from experiments.studies.goal_transfer_fetch_pick_and_place import SCHEDULE
+
+    return SCHEDULE

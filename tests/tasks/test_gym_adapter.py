@@ -73,3 +73,28 @@ def test_goal_env_step_before_the_first_reset_raises():
         env.step([0.0, 0.0, 0.0, 0.0])
     env.reset()
     assert env.step([0.0, 0.0, 0.0, 0.0]).mid()
+
+
+def test_registered_ids_vectorise_as_gymnasium_and_sb3_build_them():
+    """`make_vec_env` of Stable-Baselines3 is `gymnasium.make(id, **env_kwargs)` per copy,
+    seeded per copy; Gymnasium's own `make_vec` builds the same copies."""
+    import tasks.gym_adapter  # noqa: F401
+
+    envs = gymnasium.make_vec(
+        "cvae_her/FetchReach-v0",
+        num_envs=2,
+        vectorization_mode="sync",
+        reward_type="dense",
+    )
+    observation, info = envs.reset(seed=[0, 1])
+    assert observation["desired_goal"].shape == (2, 3)
+    assert not np.array_equal(observation["desired_goal"][0], observation["desired_goal"][1])
+    steps = 0
+    while True:
+        observation, reward, terminated, truncated, info = envs.step(envs.action_space.sample())
+        steps += 1
+        assert reward.shape == (2,) and np.all(reward <= 0) and np.any(reward < 0)
+        if truncated.any():
+            break
+    assert steps == 50 and truncated.all() and not terminated.any()
+    envs.close()

@@ -1,0 +1,44 @@
+"""Guidance at a fraction of its cost: the KL toward the learner's own CVAE on push, with the
+CVAE trained and the KL estimated on a quarter of each batch (256 of 1,024 rows), against the
+same KL on every row (`cvae_data_filter_fetch_push`'s arm) and vanilla HER. Does the cheap step
+keep the steps the KL saves? Its cost per SGD step beside vanilla's is measured in one process
+by `python -m experiments.learner_throughput --variants vanilla kl --agent.cvae.batch-size 256`.
+"""
+
+from agents.cvae.config import CVAEConfig
+from experiments.studies import Cell
+from experiments.studies._arms import KL, arms_study, run
+from experiments.studies.cvae_data_filter_fetch_push import STUDY as FILTER
+from experiments.studies.learners_fetch_push import STUDY as LEARNERS
+
+STUDY = arms_study(
+    name="guidance_cost_fetch_push",
+    question="fetch_push: does the KL on a quarter of each batch (1.24 x a vanilla step's "
+    "FLOPs, against 1.94 x) keep the steps the KL on every row saves?",
+    arms=(
+        Cell(
+            name="cvae_kl_quarter",
+            config=run(
+                "fetch_push", epochs=12, cvae=CVAEConfig(enabled=True, batch_size=256, **KL)
+            ),
+        ),
+        Cell(
+            name="cvae_kl",
+            config=FILTER.cell("cvae_kl").config,
+            study=FILTER.name,
+            condition="cvae_kl",
+        ),
+        Cell(
+            name="cvae_vanilla",
+            config=LEARNERS.cell("cvae_vanilla").config,
+            study=LEARNERS.name,
+            condition="vanilla",
+        ),
+    ),
+    comparisons=(
+        ("cvae_kl_quarter", "vanilla"),
+        ("cvae_kl_quarter", "cvae_kl"),
+        ("cvae_kl", "vanilla"),
+    ),
+    sections=("time",),
+)

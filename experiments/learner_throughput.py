@@ -160,20 +160,32 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
     print(f"hidden sizes: {'x'.join(str(w) for w in config.agent.hidden_sizes)}")
     print(
         "| learner | batch | SGD steps/s | GFLOP per step | floor (steps/s) | achieved / floor "
-        "| HER sampling share of the cycle |"
+        "| HER sampling share of the cycle | step time / vanilla's | FLOPs / vanilla's |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|---|")
     rows = []
-    for variant in config.variants:
+    vanilla = {}  # batch size -> vanilla's row, measured first in this process
+    # Vanilla first, so that every other learner's cost is a ratio measured in this process.
+    variants = sorted(config.variants, key=lambda v: v != "vanilla")
+    for variant in variants:
         for batch_size in config.batch_sizes:
             row = measure(config.agent, batch_size, config.cycles, variant)
             floor = rate / row["flops_per_step"]
             row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
+            if variant == "vanilla":
+                vanilla[batch_size] = row
+            ratios = "| - | - |"
+            if batch_size in vanilla:
+                base = vanilla[batch_size]
+                row["time_ratio"] = base["sgd_steps_per_second"] / row["sgd_steps_per_second"]
+                row["flops_ratio"] = row["flops_per_step"] / base["flops_per_step"]
+                ratios = f"| {row['time_ratio']:.2f} | {row['flops_ratio']:.2f} |"
             rows.append(row)
             print(
                 f"| {variant} | {batch_size} | {row['sgd_steps_per_second']:.0f} | "
                 f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
-                f"{row['sgd_steps_per_second'] / floor:.2f} | {row['her_sampling_share']:.0%} |",
+                f"{row['sgd_steps_per_second'] / floor:.2f} | {row['her_sampling_share']:.0%} "
+                + ratios,
                 flush=True,
             )
     return rows

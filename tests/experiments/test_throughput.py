@@ -46,3 +46,21 @@ def test_learner_flops_count_the_cvae_and_shrink_with_its_batch():
         flops["kl", None] - flops["vanilla", None]
     )
     assert 0.15 < share < 0.35
+
+
+def test_the_q_filter_rates_the_kls_own_samples_at_little_cost():
+    """The Q-filter rates the mean of the KL's CVAE samples and takes the actor's rating from
+    the actor loss's forward pass: it adds one critic pass on the CVAE's rows, not another set
+    of CVAE samples (before, it drew its own: 58 % of what the CVAE and the KL cost)."""
+    import dataclasses
+
+    from experiments import learner_throughput
+
+    agent = learner_throughput.LearnerThroughputConfig().agent
+
+    def flops_of(variant, **cvae):
+        config = dataclasses.replace(agent, cvae=dataclasses.replace(agent.cvae, **cvae))
+        return learner_throughput.measure(config, 256, 0, variant)["flops_per_step"]
+
+    vanilla, kl, filtered = flops_of("vanilla"), flops_of("kl"), flops_of("kl", q_filter=True)
+    assert 0 < (filtered - kl) / (kl - vanilla) < 0.2

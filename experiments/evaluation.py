@@ -1,7 +1,8 @@
 """A saved policy's success: `evaluate_policy` loads what acting needs from a checkpoint (a run's,
 or a kept hand-off holding the policy alone) and runs one batch of evaluation episodes with the
 actor, or with the CVAE alone; `evaluate_cvae` acts with a saved CVAE alone (`cvae.npz`, what a
-later run carries), on any of the task's goal settings."""
+later run carries), on any of the task's goal settings; `policy_episodes` gives a saved policy's
+episodes and `cvae_log_likelihood` how likely a saved CVAE finds their actions."""
 
 import dataclasses
 import pathlib
@@ -10,6 +11,7 @@ import jax
 import numpy as np
 
 from agents.learner import policy_params
+from agents.types import Episodes
 from experiments import io
 from experiments.agent import Agent, collect
 from experiments.checkpoints import saved_learner
@@ -33,6 +35,34 @@ def evaluate_policy(
     `task_kwargs` replaces the run's own task settings (e.g. the standard goal distribution
     for a policy trained on one goal setting).
     """
+    env, agent, state = _saved_policy(
+        task, checkpoint, episodes, seed, num_threads, policy, task_kwargs
+    )
+    act = agent.cvae_act if policy == "cvae" else agent.act
+    _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False, act)
+    return float(np.mean(success, dtype=np.float64)), (agent, state)
+
+
+def policy_episodes(
+    task: str,
+    checkpoint: pathlib.Path,
+    episodes: int,
+    seed: int,
+    task_kwargs: dict | None = None,
+    num_threads: int = 0,
+) -> Episodes:
+    """`episodes` evaluation episodes (no exploration) of the saved policy's actor, as
+    `evaluate_policy` runs them."""
+    env, agent, state = _saved_policy(
+        task, checkpoint, episodes, seed, num_threads, "actor", task_kwargs
+    )
+    found, _, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False)
+    return found
+
+
+def _saved_policy(task, checkpoint, episodes, seed, num_threads, policy, task_kwargs):
+    """`(env, agent, state)`: the evaluation environments and the saved policy's state, with
+    only what acting reads restored."""
     if policy not in ("actor", "cvae"):
         raise ValueError(f"policy must be 'actor' or 'cvae', got {policy!r}")
     payload = io.load_checkpoint(checkpoint)
@@ -55,10 +85,7 @@ def evaluate_policy(
         )
         for field in fields
     }
-    state = state._replace(**restored)
-    act = agent.cvae_act if policy == "cvae" else agent.act
-    _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False, act)
-    return float(np.mean(success, dtype=np.float64)), (agent, state)
+    return env, agent, state._replace(**restored)
 
 
 def evaluate_cvae(
@@ -76,20 +103,49 @@ def evaluate_cvae(
     Raises:
         ValueError: the run has no CVAE, or its settings are not this version's.
     """
+    env, agent, params = _saved_cvae(saved_config, cvae, episodes, seed, task_kwargs, num_threads)
+    _, success, _ = collect(env, agent, params, jax.random.PRNGKey(seed), False, agent.cvae_act)
+    return float(np.mean(success, dtype=np.float64))
+
+
+def cvae_log_likelihood(
+    saved_config: dict, cvae: pathlib.Path, episodes: Episodes, seed: int, samples: int = 64
+) -> float:
+    """The mean over every step of `episodes` of the IWAE estimate (K = `samples`) of
+    log p(a | s, g) under the CVAE saved at `cvae`, built as the run of `saved_config` built
+    it: how likely the CVAE finds those actions (a prior that generalises to a goal setting
+    finds the actions of a policy trained there about as likely as a CVAE trained there does).
+
+    Raises:
+        ValueError: the run has no CVAE, or its settings are not this version's.
+    """
+    _, agent, params = _saved_cvae(saved_config, cvae, 1, seed, None, 0, iwae_samples=samples)
+    spec, steps = agent.learner.goal_spec, episodes.action.shape[1]
+    observation = np.asarray(episodes.observation)[:, :steps].reshape(-1, spec.observation_dim)
+    goal = np.asarray(episodes.desired_goal).reshape(-1, spec.goal_dim)
+    action = np.asarray(episodes.action).reshape(-1, spec.action_dim)
+    condition = agent.learner.cvae_condition(params, observation, goal)
+    log_p = agent.learner.cvae.log_prob(
+        params.cvae_params, condition, action, jax.random.PRNGKey(seed)
+    )
+    return float(np.mean(np.asarray(log_p), dtype=np.float64))
+
+
+def _saved_cvae(saved_config, cvae, episodes, seed, task_kwargs, num_threads, **settings):
+    """`(env, agent, params)`: evaluation environments and the CVAE saved at `cvae` in a learner
+    built as the run of `saved_config` built its own (`settings` over its CVAE settings)."""
     agent_config = _agent_config(saved_config, cvae)
     if not agent_config.cvae.enabled:
         raise ValueError(f"the run of {cvae} has no CVAE")
     # A CVAE from a file: the agent's CVAE conditions on the file's own statistics.
-    carried = dataclasses.replace(agent_config.cvae, init_from=(str(cvae),))
+    carried = dataclasses.replace(agent_config.cvae, init_from=(str(cvae),), **settings)
     agent_config = dataclasses.replace(agent_config, cvae=carried)
     task = saved_config["task"]
     env, agent = _env_and_agent(
         task, saved_config, agent_config, episodes, seed, num_threads, task_kwargs
     )
     state = load_cvae_into(agent.learner.init(jax.random.PRNGKey(0)), agent, cvae, task)
-    params = policy_params(state)
-    _, success, _ = collect(env, agent, params, jax.random.PRNGKey(seed), False, agent.cvae_act)
-    return float(np.mean(success, dtype=np.float64))
+    return env, agent, policy_params(state)
 
 
 def _agent_config(saved_config: dict, what: pathlib.Path):

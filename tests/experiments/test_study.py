@@ -350,3 +350,23 @@ def _schedule():
     from experiments.studies.goal_transfer_fetch_pick_and_place import SCHEDULE
 
     return SCHEDULE
+
+
+def test_the_carried_cvae_scores_a_policys_actions_by_their_iwae_likelihood(finished):
+    """`experiments.prior_likelihood`'s measure: the IWAE estimate of log p(a | s, g) of a kept
+    policy's actions under a kept CVAE; a tighter bound with more samples, far lower for actions
+    the CVAE never saw, the same on a second call."""
+    from experiments.evaluation import cvae_log_likelihood, policy_episodes
+
+    toy, where = finished
+    policy = _kept(where, toy, "scratch/0") / study.POLICY
+    kept = _kept(where, toy, "cvae/0")
+    config = json.loads((kept / "config.json").read_text())
+    episodes = policy_episodes(config["task"], policy, 4, 5)
+    assert episodes.action.shape[:2] == (4, 50)
+    tight = cvae_log_likelihood(config, kept / study.CVAE, episodes, 0, samples=64)
+    loose = cvae_log_likelihood(config, kept / study.CVAE, episodes, 0, samples=1)
+    assert np.isfinite(tight) and tight >= loose
+    assert cvae_log_likelihood(config, kept / study.CVAE, episodes, 0, samples=64) == tight
+    away = episodes._replace(action=episodes.action + 5.0)
+    assert cvae_log_likelihood(config, kept / study.CVAE, away, 0, samples=64) < tight - 1.0

@@ -12,7 +12,11 @@ CVAE that learns beside the agent and guides nothing, as the transfer studies' s
 `variance` adds the CVAE's training step and the running mean of its sampled-action variance
 (what variance-scaled exploration adds to the learner); `kl` adds the CVAE's training step and
 the moment-matched KL term with 8 CVAE samples (the CVAE study's setting); `kl_mc` the
-Monte-Carlo KL with 8 samples of pi~ and the IWAE estimate (K = 8) of log p(a | s, g).
+Monte-Carlo KL with 8 samples of pi~ and the IWAE estimate (K = 8) of log p(a | s, g);
+`kl_quarter` the moment KL with the CVAE trained and the KL estimated on a quarter of each
+batch; `kl_quarter_narrow` that with the CVAE's two hidden layers as wide as the agent's.
+Every learner's cycles are timed in turn (vanilla's first), and its step time and FLOPs are
+given as ratios to vanilla's of the same process.
 """
 
 import dataclasses
@@ -43,7 +47,10 @@ class LearnerThroughputConfig:
     (at least 1)."""
     matmul_size: int = 1024
     """Side of the square float32 matrices of the matmul-rate measurement."""
-    variants: tuple[Literal["vanilla", "cvae", "variance", "kl", "kl_mc"], ...] = ("vanilla",)
+    variants: tuple[
+        Literal["vanilla", "cvae", "variance", "kl", "kl_mc", "kl_quarter", "kl_quarter_narrow"],
+        ...,
+    ] = ("vanilla",)
     """Learners to measure (see the module docstring): each sets its CVAE settings over
     `agent.cvae`'s (so `--agent.cvae.batch-size 256 --variants kl` measures the KL with 256
     CVAE rows)."""
@@ -62,7 +69,21 @@ VARIANTS = {
     "kl_mc": dict(
         enabled=True, kl_weight=0.05, kl_estimator="monte_carlo", kl_samples=8, iwae_samples=8
     ),
+    "kl_quarter": dict(enabled=True, kl_weight=0.05, kl_samples=8),
+    "kl_quarter_narrow": dict(enabled=True, kl_weight=0.05, kl_samples=8),
 }
+
+
+def variant_cvae(agent: AgentConfig, batch_size: int, variant: str):
+    """The CVAE settings of `variant` over `agent.cvae`'s: `kl_quarter` trains the CVAE and
+    estimates the KL on a quarter of the batch's rows, `kl_quarter_narrow` also with the CVAE's
+    hidden layers as wide as the agent's (two of them)."""
+    cvae = dataclasses.replace(agent.cvae, **VARIANTS[variant])
+    if variant.startswith("kl_quarter"):
+        cvae = dataclasses.replace(cvae, batch_size=max(1, batch_size // 4))
+    if variant == "kl_quarter_narrow":
+        cvae = dataclasses.replace(cvae, hidden_sizes=agent.hidden_sizes[:2])
+    return cvae
 
 
 def matmul_rate(size: int, repeats: int = 10) -> float:
@@ -87,53 +108,74 @@ def measure(agent: AgentConfig, batch_size: int, cycles: int, variant: str = "va
     """FLOPs of one SGD step of `agent` (batch `batch_size`, the CVAE settings of `variant`)
     and, with `cycles` > 0, the SGD steps per second of its training cycle and the share of
     the cycle that HER sampling takes."""
-    spec = _fetch_push_spec()
-    cvae = dataclasses.replace(agent.cvae, **VARIANTS[variant])
-    config = dataclasses.replace(agent, batch_size=batch_size, cvae=cvae)
-    agent = Agent(config, spec)
-    state = agent.learner.init(jax.random.PRNGKey(0))
-    rng = np.random.default_rng(0)
-    episodes = Episodes(
-        jnp.asarray(rng.normal(size=(38, 51, 25)), jnp.float32),
-        jnp.asarray(rng.normal(size=(38, 51, 3)), jnp.float32),
-        jnp.asarray(rng.normal(size=(38, 50, 3)), jnp.float32),
-        jnp.asarray(rng.uniform(-1, 1, (38, 50, 4)), jnp.float32),
-    )
-    replay = agent.add(replay_lib.init_replay(1000, 50, 25, 3, 4), episodes)
-    state = agent.update_normalizer(state, episodes)
-    batch = jax.tree.map(lambda x: x[:batch_size], _transitions(agent, replay, batch_size))
-    flops = jax.jit(agent.learner.sgd_step).lower(state, batch).compile().cost_analysis()
-    flops = flops[0]["flops"] if isinstance(flops, list) else flops["flops"]
-    row = {"variant": variant, "batch_size": batch_size, "flops_per_step": float(flops)}
+    learner = Prepared(agent, batch_size, variant)
     if cycles < 1:  # the FLOP count only
-        return row
-    state, _ = agent.train_cycle(state, replay)
-    jax.block_until_ready(state)
-    times = []
+        return learner.row
     for _ in range(cycles):
-        start = time.perf_counter()
-        state, _ = agent.train_cycle(state, replay)
-        jax.block_until_ready(state)
-        times.append(time.perf_counter() - start)
+        learner.time_cycle()
+    return learner.result()
 
-    # HER sampling alone: a cycle's n_batches samples in one jitted call, as in the cycle.
-    def samples(key):
-        keys = jax.random.split(key, config.n_batches)
-        return jax.lax.map(lambda k: _transitions(agent, replay, batch_size, k), keys)
 
-    sample = jax.jit(samples)
-    jax.block_until_ready(sample(jax.random.PRNGKey(2)))
-    sample_times = []
-    for i in range(cycles):
+class Prepared:
+    """One learner compiled and warmed up on a fixed replay, whose cycles can be timed one at a
+    time: `main` times every learner's cycles in turn, so that the machine's drift falls on
+    each alike and their ratios are of the same minutes."""
+
+    def __init__(self, agent: AgentConfig, batch_size: int, variant: str):
+        spec = _fetch_push_spec()
+        cvae = variant_cvae(agent, batch_size, variant)
+        self.config = config = dataclasses.replace(agent, batch_size=batch_size, cvae=cvae)
+        self.agent = Agent(config, spec)
+        state = self.agent.learner.init(jax.random.PRNGKey(0))
+        rng = np.random.default_rng(0)
+        episodes = Episodes(
+            jnp.asarray(rng.normal(size=(38, 51, 25)), jnp.float32),
+            jnp.asarray(rng.normal(size=(38, 51, 3)), jnp.float32),
+            jnp.asarray(rng.normal(size=(38, 50, 3)), jnp.float32),
+            jnp.asarray(rng.uniform(-1, 1, (38, 50, 4)), jnp.float32),
+        )
+        self.replay = self.agent.add(replay_lib.init_replay(1000, 50, 25, 3, 4), episodes)
+        self.state = self.agent.update_normalizer(state, episodes)
+        batch = _transitions(self.agent, self.replay, batch_size)
+        compiled = jax.jit(self.agent.learner.sgd_step).lower(self.state, batch).compile()
+        flops = compiled.cost_analysis()
+        flops = flops[0]["flops"] if isinstance(flops, list) else flops["flops"]
+        self.row = {"variant": variant, "batch_size": batch_size, "flops_per_step": float(flops)}
+        self.times: list[float] = []
+        self.sample_times: list[float] = []
+        self.sample = None
+
+    def time_cycle(self) -> None:
+        """Times one training cycle, and one cycle's worth of HER sampling alone."""
+        if self.sample is None:  # compile and warm up both
+            self.state, _ = self.agent.train_cycle(self.state, self.replay)
+            jax.block_until_ready(self.state)
+            agent, replay, config = self.agent, self.replay, self.config
+
+            def samples(key):  # a cycle's n_batches samples in one jitted call, as in the cycle
+                keys = jax.random.split(key, config.n_batches)
+                return jax.lax.map(
+                    lambda k: _transitions(agent, replay, config.batch_size, k), keys
+                )
+
+            self.sample = jax.jit(samples)
+            jax.block_until_ready(self.sample(jax.random.PRNGKey(2)))
         start = time.perf_counter()
-        jax.block_until_ready(sample(jax.random.PRNGKey(3 + i)))
-        sample_times.append(time.perf_counter() - start)
-    cycle = statistics.median(times)
-    return {
-        **row,
-        "sgd_steps_per_second": config.n_batches / cycle,
-        "her_sampling_share": statistics.median(sample_times) / cycle,
-    }
+        self.state, _ = self.agent.train_cycle(self.state, self.replay)
+        jax.block_until_ready(self.state)
+        self.times.append(time.perf_counter() - start)
+        start = time.perf_counter()
+        jax.block_until_ready(self.sample(jax.random.PRNGKey(3 + len(self.times))))
+        self.sample_times.append(time.perf_counter() - start)
+
+    def result(self) -> dict:
+        """The FLOPs row with the medians of the timed cycles."""
+        cycle = statistics.median(self.times)
+        return {
+            **self.row,
+            "sgd_steps_per_second": self.config.n_batches / cycle,
+            "her_sampling_share": statistics.median(self.sample_times) / cycle,
+        }
 
 
 def _transitions(agent, replay, batch_size, key=None):
@@ -165,29 +207,38 @@ def main(config: LearnerThroughputConfig) -> list[dict]:
     print("|---|---|---|---|---|---|---|---|---|")
     rows = []
     vanilla = {}  # batch size -> vanilla's row, measured first in this process
-    # Vanilla first, so that every other learner's cost is a ratio measured in this process.
+    # Vanilla first, so that every other learner's cost is a ratio to it; the cycles of every
+    # learner are timed in turn, so the ratios are of the same minutes on a noisy machine.
     variants = sorted(config.variants, key=lambda v: v != "vanilla")
-    for variant in variants:
-        for batch_size in config.batch_sizes:
-            row = measure(config.agent, batch_size, config.cycles, variant)
-            floor = rate / row["flops_per_step"]
-            row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
-            if variant == "vanilla":
-                vanilla[batch_size] = row
-            ratios = "| - | - |"
-            if batch_size in vanilla:
-                base = vanilla[batch_size]
-                row["time_ratio"] = base["sgd_steps_per_second"] / row["sgd_steps_per_second"]
-                row["flops_ratio"] = row["flops_per_step"] / base["flops_per_step"]
-                ratios = f"| {row['time_ratio']:.2f} | {row['flops_ratio']:.2f} |"
-            rows.append(row)
-            print(
-                f"| {variant} | {batch_size} | {row['sgd_steps_per_second']:.0f} | "
-                f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
-                f"{row['sgd_steps_per_second'] / floor:.2f} | {row['her_sampling_share']:.0%} "
-                + ratios,
-                flush=True,
-            )
+    prepared = [
+        Prepared(config.agent, batch_size, variant)
+        for variant in variants
+        for batch_size in config.batch_sizes
+    ]
+    for _ in range(config.cycles):
+        for learner in prepared:
+            learner.time_cycle()
+    for learner in prepared:
+        row = learner.result()
+        variant, batch_size = row["variant"], row["batch_size"]
+        floor = rate / row["flops_per_step"]
+        row.update(floor_steps_per_second=floor, matmul_flops_per_second=rate)
+        if variant == "vanilla":
+            vanilla[batch_size] = row
+        ratios = "| - | - |"
+        if batch_size in vanilla:
+            base = vanilla[batch_size]
+            row["time_ratio"] = base["sgd_steps_per_second"] / row["sgd_steps_per_second"]
+            row["flops_ratio"] = row["flops_per_step"] / base["flops_per_step"]
+            ratios = f"| {row['time_ratio']:.2f} | {row['flops_ratio']:.2f} |"
+        rows.append(row)
+        print(
+            f"| {variant} | {batch_size} | {row['sgd_steps_per_second']:.0f} | "
+            f"{row['flops_per_step'] / 1e9:.3f} | {floor:.0f} | "
+            f"{row['sgd_steps_per_second'] / floor:.2f} | {row['her_sampling_share']:.0%} "
+            + ratios,
+            flush=True,
+        )
     return rows
 
 

@@ -6,9 +6,9 @@ has trained there.
 
 For every seed and chain step k -> k + 1 of each condition, where the study's kept files hold
 them: scratch's policy of setting k + 1 (trained there from nothing, its kept `best.npz`) acts
-`--episodes` evaluation episodes on its own setting, and the IWAE estimate (K = `--samples`) of
-log p(a | s, g) of its actions is taken under the condition's CVAE of setting k (`carried`:
-before any training on k + 1) and of setting k + 1 (`trained`: after it). A prior that
+`--episodes` evaluation episodes on its own setting, and the IWAE estimate of log p(a | s, g)
+(K = `--likelihood-samples`) of its actions is taken under the condition's CVAE of setting k
+(`carried`: before any training on k + 1) and of setting k + 1 (`trained`: after it). A prior that
 generalises finds the new setting's actions about as likely before training there as after
 (`gap` = trained - carried near 0). Writes `<results>/<study>/prior_likelihood.json` and prints
 a table of medians [range] per condition and step.
@@ -39,7 +39,7 @@ class PriorLikelihoodConfig:
     """The condition whose policy of setting k + 1 supplies the actions."""
     episodes: int = 100
     """Evaluation episodes of that policy."""
-    samples: int = 64
+    likelihood_samples: int = 64
     """K of the IWAE estimate."""
     seed_offset: int = 40_009
     """The policy's episodes use seed + this (apart from every evaluation of the study)."""
@@ -80,7 +80,7 @@ def score(config: PriorLikelihoodConfig) -> list[dict]:
                         f / CVAE,
                         episodes,
                         seed,
-                        config.samples,
+                        config.likelihood_samples,
                     )
                     for f in folders
                 )

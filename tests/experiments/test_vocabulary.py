@@ -34,6 +34,7 @@ ENTRY_POINTS = {
     "experiments.study": "StudyConfig",
     "experiments.ray_bench": "RayBenchConfig",
     "experiments.baselines.sb3_her": "SB3Config",
+    "experiments.prior_likelihood": "PriorLikelihoodConfig",
 }
 # A name whose default differs between entry points, and why (`--help` shows each default).
 DEFAULTS_DIFFER = {

@@ -58,9 +58,12 @@ def score(config: PriorLikelihoodConfig) -> list[dict]:
         if not any(c.condition == condition for c in study.cells):
             raise ValueError(f"study {study.name} has no condition {condition!r}")
         for k in range(len(strata) - 1):
-            carried_cell = cells.get((condition, strata[k]))
-            trained_cell = cells.get((condition, strata[k + 1]))
-            actor_cell = cells.get((config.baseline, strata[k + 1]))
+            trained_cell = cells[condition, strata[k + 1]]
+            if not trained_cell.cvae_from:
+                raise ValueError(f"condition {condition!r} carries no CVAE")
+            # The CVAE it carried (at setting 0 of (d), the run it shares with (c)).
+            carried_cell = study.cell(trained_cell.cvae_from[-1])
+            actor_cell = cells[config.baseline, strata[k + 1]]
             for seed in study.seeds:
                 folders = [where.kept_dir(study, c, seed) for c in (carried_cell, trained_cell)]
                 actor = where.kept_dir(study, actor_cell, seed)

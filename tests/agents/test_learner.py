@@ -360,3 +360,27 @@ def test_the_learner_parts_run_alone_jitted_and_not():
     share = float(np.mean(np.asarray(q_prior) > np.asarray(q_actor)))
     assert float(metrics["cvae/q_filter_fraction"]) == pytest.approx(share, abs=1e-6)
     assert float(stepped.kl_log_alpha) != float(state.kl_log_alpha)
+
+
+def test_the_step_draws_its_cvae_samples_once_and_computes_the_same_loss():
+    """Drawn once (`kl_samples`) and shared by the KL and the Q-filter, the CVAE samples give
+    the loss and the prior's rating that each drew on its own with that key before."""
+    learning, parts, state, _, inputs, condition = _guided_parts_and_state(q_filter=True)
+    key = jax.random.PRNGKey(11)
+    samples = learning.kl_samples(parts, state, condition, key)
+    own = learning.q_filter_values(parts, state, inputs, condition, key)
+    shared = learning.q_filter_values(parts, state, inputs, condition, None, samples)
+    np.testing.assert_allclose(shared, own, rtol=1e-6)
+
+    def loss(samples):
+        return learning.actor_loss(
+            parts, state.actor_params, state, inputs, condition, 0.5, key, own, samples
+        )
+
+    (drawn_here, (_, kl_here, kept_here, _)), (drawn_once, (_, kl_once, kept_once, _)) = (
+        loss(None),
+        loss(samples),
+    )
+    assert float(kl_here) > 0 and float(kept_here) == float(kept_once)
+    np.testing.assert_allclose(drawn_once, drawn_here, rtol=1e-6)
+    np.testing.assert_allclose(kl_once, kl_here, rtol=1e-6)

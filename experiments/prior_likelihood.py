@@ -10,8 +10,8 @@ them: scratch's policy of setting k + 1 (trained there from nothing, its kept `b
 (K = `--likelihood-samples`) of its actions is taken under the condition's CVAE of setting k
 (`carried`: before any training on k + 1) and of setting k + 1 (`trained`: after it). A prior that
 generalises finds the new setting's actions about as likely before training there as after
-(`gap` = trained - carried near 0). Writes `<results>/<study>/prior_likelihood.json` and prints
-a table of medians [range] per condition and step.
+(`gap` = trained - carried near 0). Writes `<results>/<study>/prior_likelihood_<baseline>.json`
+and prints a table of medians [range] per condition and step.
 """
 
 import dataclasses
@@ -124,7 +124,7 @@ def main(config: PriorLikelihoodConfig) -> list[dict]:
     records = score(config)
     if not records:
         raise ValueError(f"study {config.study}: no chain step has its three files kept")
-    out = config.results / config.study / "prior_likelihood.json"
+    out = config.results / config.study / f"prior_likelihood_{config.baseline}.json"
     settings = {**dataclasses.asdict(config), "results": str(config.results)}
     io.write_text_atomic(out, json.dumps({"config": settings, "records": records}, indent=1))
     print(table(records))

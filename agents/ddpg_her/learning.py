@@ -124,10 +124,9 @@ def kl_samples(parts: Parts, state: TrainingState, condition, key):
 
 
 def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key, samples=None):
-    """KL(pi~ || p(a | s, g)) per example `[B]`, pi~ = N(mu, policy_std^2); the CVAE gets no
-    gradient. Estimators: closed form against a moment-matched Gaussian of CVAE samples (the
-    step's `samples`, or drawn here with `key`), or Monte Carlo with log p from the IWAE
-    bound."""
+    """KL(pi~ || p(a | s, g)) per example `[B]`, pi~ = N(mu, policy_std^2), no gradient to the
+    CVAE: closed form against a moment-matched Gaussian of CVAE samples (the step's `samples`,
+    or drawn with `key`), or Monte Carlo with log p from the IWAE bound."""
     cvae, cvae_config = parts.cvae, parts.config.cvae
     cvae_params = jax.lax.stop_gradient(cvae_params)
     std = cvae_config.policy_std
@@ -146,8 +145,8 @@ def policy_kl(parts: Parts, cvae_params, condition, policy_mean, key, samples=No
 
 def q_filter_values(parts: Parts, state: TrainingState, inputs, condition, key, samples=None):
     """Q(s, g, a_cvae) `[B]`, the critic's rating of the CVAE's mean action (of the step's KL
-    `samples`, or of `kl_samples` drawn with `key`): the Q-filter's side of the prior. The
-    actor's side, Q(s, g, mu(s, g)), comes from the actor loss's own forward pass."""
+    `samples`, or drawn with `key`): the Q-filter's side; the actor's, Q(s, g, mu), comes from
+    the actor loss's own forward pass."""
     params = jax.lax.stop_gradient(state.cvae_state.params)
     prior = prior_action(parts, params, condition, key, samples)
     return parts.networks.critic_apply(state.critic_params, inputs, prior)
@@ -183,10 +182,9 @@ def actor_loss(
     q_filter=None,
     samples=None,
 ):
-    """The actor's loss: -Q + action L2 (baselines), plus alpha x the policy KL to the CVAE
-    on the CVAE's rows (from the step's CVAE `samples` where drawn; Q-filtered where
-    `q_filter` gives the critic's rating of the prior's action, against this pass's own
-    rating of the actor's).
+    """The actor's loss: -Q + action L2 (baselines), plus alpha x the policy KL to the CVAE on
+    its rows (of the step's CVAE `samples` where drawn; Q-filtered where `q_filter` gives the
+    critic's rating of the prior's action, against this pass's rating of the actor's).
 
     Returns:
         `(loss, (mean Q of the policy, policy KL, share kept by the Q-filter, saturated [A]))`.

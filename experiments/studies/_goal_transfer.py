@@ -110,6 +110,17 @@ def diagnosis(
     return tuple(found)
 
 
+def comparisons(conditions: tuple[str, ...], variants: tuple[Variant, ...]) -> tuple:
+    """The standard comparisons among `conditions`, then each variant's with (a), with the
+    condition it varies and with its `compared_with`."""
+    standard = tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions))
+    return standard + tuple(
+        Comparison(condition=v.name, baseline=baseline)
+        for v in variants
+        for baseline in ("scratch", v.varies, *v.compared_with)
+    )
+
+
 def goal_transfer_study(
     *,
     name: str,
@@ -184,11 +195,6 @@ def goal_transfer_study(
         cells=tuple(cells.values()),
         seeds=seeds,
         thresholds=thresholds,
-        comparisons=tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions))
-        + tuple(
-            Comparison(condition=v.name, baseline=baseline)
-            for v in variants
-            for baseline in ("scratch", v.varies, *v.compared_with)
-        ),
+        comparisons=comparisons(conditions, variants),
         labels=LABELS + tuple((v.name, v.label) for v in variants),
     )

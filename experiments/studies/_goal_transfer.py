@@ -60,6 +60,25 @@ class Variant:
         return "both" if self.policy else "cvae"
 
 
+def relative_variants(parts: tuple[str, ...], prior_eps: float = 0.3) -> tuple[Variant, ...]:
+    """(c') `cvae_relative`, the accumulating CVAE seeing only `parts` (goal-relative ones, no
+    absolute position), and (c'') `cvae_explore`, that CVAE also acting a `prior_eps` share of
+    the behaviour steps so that the replay holds its successes."""
+    return (
+        Variant(
+            name="cvae_relative",
+            label="(c') accumulating CVAE, goal-relative",
+            changes=(("condition_on", parts),),
+        ),
+        Variant(
+            name="cvae_explore",
+            label="(c'') goal-relative CVAE, also an explorer",
+            changes=(("condition_on", parts), ("prior_eps", prior_eps)),
+            compared_with=("cvae_relative",),
+        ),
+    )
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Schedule:
     """The shared schedule of every run of a goal-transfer study."""

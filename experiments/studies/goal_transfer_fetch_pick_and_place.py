@@ -3,7 +3,7 @@ learn, carried as the best earlier policy, as one accumulating CVAE, or both?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from experiments.studies._goal_transfer import Schedule, Variant, goal_transfer_study
+from experiments.studies._goal_transfer import Schedule, goal_transfer_study, relative_variants
 
 # 16 epochs of 50 cycles of 38 episodes (1.52M steps) a setting, the `fast` recipe's learner
 # (batch 1024, 40 SGD steps a cycle, 128 x 3 networks): 12 epochs were too few for a quadrant
@@ -41,19 +41,7 @@ STUDY = goal_transfer_study(
     thresholds=(0.5, 0.9),
     # (c') and (c''), as on reach; the grid's first aim is settings 0-2 of each
     # (`--cells cvae_relative/2_near_left cvae_explore/2_near_left` runs those chains).
-    variants=(
-        Variant(
-            name="cvae_relative",
-            label="(c') accumulating CVAE, goal-relative",
-            changes=(("condition_on", RELATIVE),),
-        ),
-        Variant(
-            name="cvae_explore",
-            label="(c'') goal-relative CVAE, also an explorer",
-            changes=(("condition_on", RELATIVE), ("prior_eps", 0.3)),
-            compared_with=("cvae_relative",),
-        ),
-    ),
+    variants=relative_variants(RELATIVE),
     question="pick-and-place's five goal settings one after another: does the earlier policy, "
     "an accumulating CVAE, or both make the next setting faster to learn?",
 )

@@ -3,7 +3,7 @@ CVAE make the next goal setting faster to learn?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from experiments.studies._goal_transfer import Schedule, Variant, goal_transfer_study
+from experiments.studies._goal_transfer import Schedule, goal_transfer_study, relative_variants
 
 # What the goal-relative CVAE sees: the goal relative to the grip and the arm's own motion, no
 # position.
@@ -27,22 +27,7 @@ STUDY = goal_transfer_study(
     ),
     thresholds=(0.9, 1.0),
     seeds=(0, 1, 2, 3, 4),  # reach is cheap
-    variants=(
-        Variant(
-            name="cvae_relative",
-            label="(c') accumulating CVAE, goal-relative",
-            changes=(("condition_on", RELATIVE),),
-        ),
-        # (c') acts well on the next setting before training there, and its guidance does not
-        # make the learner faster: (c'') also lets it act 30 % of the behaviour steps, so the
-        # replay holds its successes.
-        Variant(
-            name="cvae_explore",
-            label="(c'') goal-relative CVAE, also an explorer",
-            changes=(("condition_on", RELATIVE), ("prior_eps", 0.3)),
-            compared_with=("cvae_relative",),
-        ),
-    ),
+    variants=relative_variants(RELATIVE),
     question="reach's five goal settings one after another: does the earlier policy, an "
     "accumulating CVAE, or both make the next setting faster to learn?",
 )

@@ -5,11 +5,12 @@ keep the steps the KL saves? Its cost per SGD step beside vanilla's is measured 
 by `python -m experiments.learner_throughput --variants vanilla kl --agent.cvae.batch-size 256`.
 """
 
+import dataclasses
+
 from agents.cvae.config import CVAEConfig
 from experiments.studies import Cell
 from experiments.studies._arms import KL, arms_study, run
 from experiments.studies.cvae_data_filter_fetch_push import STUDY as FILTER
-from experiments.studies.learners_fetch_push import STUDY as LEARNERS
 
 STUDY = arms_study(
     name="guidance_cost_fetch_push",
@@ -22,18 +23,9 @@ STUDY = arms_study(
                 "fetch_push", epochs=12, cvae=CVAEConfig(enabled=True, batch_size=256, **KL)
             ),
         ),
-        Cell(
-            name="cvae_kl",
-            config=FILTER.cell("cvae_kl").config,
-            study=FILTER.name,
-            condition="cvae_kl",
-        ),
-        Cell(
-            name="cvae_vanilla",
-            config=LEARNERS.cell("cvae_vanilla").config,
-            study=LEARNERS.name,
-            condition="vanilla",
-        ),
+        # The filter study's arms as it keeps them (its vanilla arm is learners_fetch_push's).
+        dataclasses.replace(FILTER.cell("cvae_kl"), study=FILTER.name),
+        FILTER.cell("cvae_vanilla"),
     ),
     comparisons=(
         ("cvae_kl_quarter", "vanilla"),

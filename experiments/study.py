@@ -24,7 +24,6 @@ import dataclasses
 import hashlib
 import json
 import pathlib
-import shutil
 import time
 
 import tyro
@@ -330,8 +329,8 @@ def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: 
 
 def keep_cell(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> None:
     """Keeps a finished run and its hand-off `files` (the best policy trimmed to what
-    `--init-from` and acting read; the CVAE as the run saved it), listed with their SHA-256 in
-    handoff.json."""
+    `--init-from` and acting read; the CVAE as the run saved it), compressed, and listed with
+    their SHA-256 in handoff.json."""
     from agents import checkpoint
 
     keep.keep_run(run, kept)
@@ -350,8 +349,10 @@ def keep_cell(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> 
             trimmed = checkpoint.SavedTree(tuple(p for p, _ in pairs), tuple(v for _, v in pairs))
             small = {k: payload[k] for k in ("config", "epoch", "env_steps", "eval_success")}
             checkpoint.save(kept / name, {**small, "state": trimmed}, kind="run", compress=True)
-        else:
-            shutil.copy2(run / name, kept / name)
+        else:  # the same arrays and manifest, deflated: a third smaller
+            payload = checkpoint.load(run / name)
+            kind = payload.pop("kind")
+            checkpoint.save(kept / name, payload, kind=kind, compress=True)
         listed[name] = _sha256(kept / name)
     if listed:
         io.write_text_atomic(kept / HANDOFF, json.dumps(listed, indent=2) + "\n")

@@ -90,6 +90,13 @@ def test_a_study_runs_end_to_end_and_keeps_only_the_hand_offs_it_needs(finished)
     assert fields == set(POLICY_FIELDS)  # no optimiser state, no CVAE
     run_best = where.run_dir(toy, toy.cell("scratch/0"), 0) / study.POLICY
     assert (_kept(where, toy, "scratch/0") / study.POLICY).stat().st_size < run_best.stat().st_size
+    # The kept CVAE holds the run's arrays and manifest unchanged, deflated.
+    run_cvae = where.run_dir(toy, toy.cell("cvae/0"), 0) / study.CVAE
+    kept_cvae = _kept(where, toy, "cvae/0") / study.CVAE
+    with np.load(run_cvae) as saved, np.load(kept_cvae) as kept_arrays:
+        assert saved.files == kept_arrays.files
+        assert all(np.array_equal(saved[k], kept_arrays[k]) for k in saved.files)
+    assert kept_cvae.stat().st_size < run_cvae.stat().st_size
     text = study.plan_text(toy, study.plan(toy, (0,), where))
     assert text.splitlines()[-1] == "to train: 0, kept: 4, waiting: 0"
 

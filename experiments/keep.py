@@ -36,6 +36,7 @@ from experiments import cli, io
 from experiments.config import run_difference
 
 KEPT = ("metrics.jsonl", "config.json", io.HOST)
+HANDOFF = "handoff.json"  # a kept study cell's hand-off files and their SHA-256
 
 
 def kept_names(run: pathlib.Path) -> tuple[str, ...]:

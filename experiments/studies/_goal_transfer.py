@@ -7,9 +7,11 @@ chain; (c) `cvae`, random initialisation guided by one CVAE that was trained on 
 setting's data and keeps learning (carried from the chain's previous run, never frozen);
 (d) `both`, (b) and (c); (e) `no_her`, DDPG without HER. Setting 0 of (b) is (a)'s run and
 setting 0 of (d) is (c)'s. The last run of each chain is also evaluated on the task's standard
-goal distribution. A study that names `relative` parts adds (c') `cvae_relative`: (c) with a
-CVAE that sees only those parts (`agent.cvae.condition_on`: goal-relative features and no
-absolute positions), so that what it learnt in one setting meets the same inputs in the next.
+goal distribution. A study may add further guided conditions (`Variant`s); those of
+`relative_variants` are (c') `cvae_relative`: (c) with a CVAE that sees only named parts
+(`agent.cvae.condition_on`: goal-relative features and no absolute positions), so that what it
+learnt in one setting meets the same inputs in the next; (c'') that CVAE also acting a share of
+the behaviour steps; and (d'), (d''): each of those from the best earlier policy, as (d) is.
 
 Where transfer is lost: every run of (c) and (d) evaluates its CVAE alone as a policy on its own
 setting (`cvae_own.json`) and on the next one, before anything is trained there
@@ -62,19 +64,34 @@ class Variant:
 
 def relative_variants(parts: tuple[str, ...], prior_eps: float = 0.3) -> tuple[Variant, ...]:
     """(c') `cvae_relative`, the accumulating CVAE seeing only `parts` (goal-relative ones, no
-    absolute position), and (c'') `cvae_explore`, that CVAE also acting a `prior_eps` share of
-    the behaviour steps so that the replay holds its successes."""
+    absolute position); (c'') `cvae_explore`, that CVAE also acting a `prior_eps` share of the
+    behaviour steps so that the replay holds its successes; (d') `both_relative` and (d'')
+    `both_explore`, each of those from the best earlier policy, compared with (b)."""
+    relative = (("condition_on", parts),)
+    explore = (*relative, ("prior_eps", prior_eps))
     return (
         Variant(
-            name="cvae_relative",
-            label="(c') accumulating CVAE, goal-relative",
-            changes=(("condition_on", parts),),
+            name="cvae_relative", label="(c') accumulating CVAE, goal-relative", changes=relative
         ),
         Variant(
             name="cvae_explore",
             label="(c'') goal-relative CVAE, also an explorer",
-            changes=(("condition_on", parts), ("prior_eps", prior_eps)),
+            changes=explore,
             compared_with=("cvae_relative",),
+        ),
+        Variant(
+            name="both_relative",
+            label="(d') best earlier policy + goal-relative CVAE",
+            changes=relative,
+            policy=True,
+            compared_with=("best_earlier",),
+        ),
+        Variant(
+            name="both_explore",
+            label="(d'') best earlier policy + goal-relative explorer CVAE",
+            changes=explore,
+            policy=True,
+            compared_with=("best_earlier", "both_relative"),
         ),
     )
 
@@ -172,9 +189,17 @@ def goal_transfer_study(
     seeing |= {v.name: dataclasses.replace(guided, **dict(v.changes)) for v in variants}
     with_policy = {"best_earlier", "both", *(v.name for v in variants if v.policy)}
 
+    # Nothing is earlier than setting 0: there (b) is (a)'s run, (d) is (c)'s, and a (d)
+    # variant is the run of the (c) variant with its CVAE settings, where the study has one.
+    first = {"best_earlier": "scratch", "both": "cvae"}
+    for v in variants:
+        twins = [w.name for w in variants if not w.policy and w.changes == v.changes]
+        if v.policy and twins:
+            first[v.name] = twins[0]
+
     def cell_name(condition: str, index: int) -> str:
-        if index == 0:  # nothing earlier: (b) is (a)'s run and (d) is (c)'s
-            condition = {"best_earlier": "scratch", "both": "cvae"}.get(condition, condition)
+        if index == 0:
+            condition = first.get(condition, condition)
         return f"{condition}/{index}_{settings[index]}"
 
     cells: dict[str, Cell] = {}

@@ -330,17 +330,12 @@ def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: 
 def keep_cell(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> None:
     """Keeps a finished run and its hand-off `files` (the best policy trimmed to what
     `--init-from` and acting read; the CVAE as the run saved it), compressed, and listed with
-    their SHA-256 in handoff.json. A hand-off kept before and intact stays as it is (later
-    cells may have started from it): a run trained again for a hand-off its kept copy lacked
-    adds only that one."""
+    their SHA-256 in handoff.json."""
     from agents import checkpoint
 
     keep.keep_run(run, kept)
     listed = {}
     for name in files:
-        if handoff_present(kept, (name,)):
-            listed[name] = _sha256(kept / name)
-            continue
         (kept / name).parent.mkdir(parents=True, exist_ok=True)
         if name == POLICY:
             payload = io.load_checkpoint(run / name)

@@ -11,7 +11,8 @@ goal distribution. A study may add further guided conditions (`Variant`s); those
 `relative_variants` are (c') `cvae_relative`: (c) with a CVAE that sees only named parts
 (`agent.cvae.condition_on`: goal-relative features and no absolute positions), so that what it
 learnt in one setting meets the same inputs in the next; (c'') that CVAE also acting a share of
-the behaviour steps; and (d'), (d''): each of those from the best earlier policy, as (d) is.
+the behaviour steps; and (d'), (d''): each of those from the best earlier policy, as (d) is
+(their chains start with a setting-0 run of their own).
 
 Where transfer is lost: every run of (c) and (d) evaluates its CVAE alone as a policy on its own
 setting (`cvae_own.json`) and on the next one, before anything is trained there
@@ -46,8 +47,9 @@ COMPARISONS = (
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Variant:
     """A further guided condition: (c), or (d) with `policy`, whose CVAE settings differ by
-    `changes`. It keeps its own chain (its CVAE is carried from its own earlier run) and is
-    compared with (a), with the condition it varies, and with each of `compared_with`."""
+    `changes`. It keeps its own chain from setting 0 on (its CVAE is carried from its own
+    earlier run, a (d) variant's policy from its own earlier runs) and is compared with (a),
+    with the condition it varies, and with each of `compared_with`."""
 
     name: str
     label: str
@@ -189,17 +191,9 @@ def goal_transfer_study(
     seeing |= {v.name: dataclasses.replace(guided, **dict(v.changes)) for v in variants}
     with_policy = {"best_earlier", "both", *(v.name for v in variants if v.policy)}
 
-    # Nothing is earlier than setting 0: there (b) is (a)'s run, (d) is (c)'s, and a (d)
-    # variant is the run of the (c) variant with its CVAE settings, where the study has one.
-    first = {"best_earlier": "scratch", "both": "cvae"}
-    for v in variants:
-        twins = [w.name for w in variants if not w.policy and w.changes == v.changes]
-        if v.policy and twins:
-            first[v.name] = twins[0]
-
     def cell_name(condition: str, index: int) -> str:
-        if index == 0:
-            condition = first.get(condition, condition)
+        if index == 0:  # nothing earlier: (b) is (a)'s run and (d) is (c)'s
+            condition = {"best_earlier": "scratch", "both": "cvae"}.get(condition, condition)
         return f"{condition}/{index}_{settings[index]}"
 
     cells: dict[str, Cell] = {}

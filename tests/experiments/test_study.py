@@ -110,20 +110,6 @@ def test_a_study_runs_end_to_end_and_keeps_only_the_hand_offs_it_needs(finished)
     assert text.splitlines()[-1] == "to train: 0, kept: 4, waiting: 0"
 
 
-def test_a_run_trained_again_for_a_missing_hand_off_adds_it_and_leaves_the_kept_one(
-    finished, tmp_path
-):
-    toy, where = finished
-    run = where.run_dir(toy, toy.cell("cvae/0"), 0)
-    kept = tmp_path / "kept"
-    shutil.copytree(_kept(where, toy, "cvae/0"), kept)
-    before = (kept / study.CVAE).stat().st_ino
-    # A later cell now wants cvae/0's policy too (a (d) variant's best earlier policy).
-    study.keep_cell(run, kept, (study.POLICY, study.CVAE))
-    assert (kept / study.CVAE).stat().st_ino == before  # not rewritten: later cells read it
-    assert study.handoff_present(kept, (study.POLICY, study.CVAE))
-
-
 def test_a_fresh_clone_resumes_from_the_kept_hand_offs_and_trains_only_what_is_missing(
     finished, tmp_path
 ):
@@ -376,20 +362,19 @@ def test_a_variant_is_its_own_chain_and_a_condition_names_its_whole_chain():
         )
 
 
-def test_a_policy_variant_starts_from_its_twins_first_run_and_the_best_earlier_policy():
+def test_a_policy_variant_is_a_chain_of_its_own_from_the_best_earlier_policy():
     from experiments import studies
 
     reach = studies.get("goal_transfer_fetch_reach")
     for variant, twin in (("both_relative", "cvae_relative"), ("both_explore", "cvae_explore")):
         chain = [c for c in reach.cells if c.condition == variant]
-        first = reach.cell(f"{twin}/0_far_left")
-        # Setting 0 is the (c) variant's run; every later one carries that chain's own CVAE
-        # and starts from the best policy of every earlier run of the chain.
-        assert [c.stratum for c in chain] == list(reach.strata[1:])
-        names = [first.name, *[c.name for c in chain]]
-        assert [c.cvae_from for c in chain] == [(n,) for n in names[:-1]]
-        assert [c.policy_from for c in chain] == [tuple(names[:k]) for k in range(1, len(names))]
-        assert all(c.config.agent.cvae == first.config.agent.cvae for c in chain)
+        # From setting 0 on, carrying its own CVAE and the best of its own earlier policies.
+        assert [c.stratum for c in chain] == list(reach.strata)
+        names = [c.name for c in chain]
+        assert [c.cvae_from for c in chain] == [(), *[(n,) for n in names[:-1]]]
+        assert [c.policy_from for c in chain] == [tuple(names[:k]) for k in range(len(names))]
+        twin_cvae = reach.cell(f"{twin}/0_far_left").config.agent.cvae
+        assert all(c.config.agent.cvae == twin_cvae for c in chain)
         assert f"{variant} vs best_earlier" in {c.name for c in reach.comparisons}
     # A cell of the grid before the variants were declared is unchanged.
     assert reach.cell("both/1_far_right").policy_from == ("cvae/0_far_left",)

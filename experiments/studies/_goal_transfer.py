@@ -110,6 +110,7 @@ class Schedule:
     """The learner's settings of (a); the other conditions change HER or the CVAE only."""
     guidance: CVAEConfig
     """The CVAE of the guided conditions (its `enabled` and `init_from` are set per cell)."""
+    reward_type: str = "sparse"
 
 
 def diagnosis(
@@ -183,6 +184,7 @@ def goal_transfer_study(
         cycles_per_epoch=schedule.cycles_per_epoch,
         num_envs=schedule.num_envs,
         eval_episodes=schedule.eval_episodes,
+        reward_type=schedule.reward_type,
         video=None,
         agent=schedule.agent,
     )

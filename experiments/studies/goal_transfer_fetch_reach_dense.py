@@ -15,7 +15,7 @@ STUDY = goal_transfer_study(
     # The sparse chain's schedule and guidance, so that the two chains compare.
     schedule=dataclasses.replace(SCHEDULE, reward_type="dense"),
     thresholds=SPARSE.thresholds,
-    seeds=SPARSE.seeds,
+    seeds=(0, 1, 2),  # `--seeds 3 4` adds the sparse chain's other two
     conditions=("scratch", "best_earlier", "cvae"),
     variants=(
         Variant(

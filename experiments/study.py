@@ -315,13 +315,16 @@ def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: 
     from experiments.evaluation import evaluate_cvae, evaluate_policy
 
     saved = _config_of(folder)
-    options = env_kwargs({**saved, **dict(evaluation.task_settings)})
+    settings = {**saved, **dict(evaluation.task_settings)}
+    options = env_kwargs(settings)
     seed = cell_seed + evaluation.seed_offset
-    if evaluation.policy == "cvae":
-        success = evaluate_cvae(saved, folder / CVAE, evaluation.episodes, seed, options)
+    if evaluation.policy == "cvae":  # built as the run built it, acting on `settings`' task
+        success = evaluate_cvae(
+            {**saved, "task": settings["task"]}, folder / CVAE, evaluation.episodes, seed, options
+        )
     else:
         success, _ = evaluate_policy(
-            saved["task"], folder / POLICY, evaluation.episodes, seed, task_kwargs=options
+            settings["task"], folder / POLICY, evaluation.episodes, seed, task_kwargs=options
         )
     record = {"episodes": evaluation.episodes, "success_rate": success}
     io.write_text_atomic(out / evaluation.file, json.dumps(record) + "\n")

@@ -325,6 +325,7 @@ class HandManipulateTask(_HandTaskBase):
             success_fn,
             kernels.HAND_MANIPULATE_FIELDS + kernels.touch_fields(self._touch, self.touch_dim),
             (("object_target_pose", 7),),
+            achieved_field="object_pose",
         )
 
     @property

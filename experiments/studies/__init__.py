@@ -24,7 +24,8 @@ class Evaluation:
         file: the JSON file it writes in the run directory (kept with the run).
         episodes: evaluation episodes.
         task_settings: run settings that replace the cell's own for the evaluation (e.g.
-            `{"goal_setting": None}`: the task's standard goal distribution).
+            `{"goal_setting": None}`: the task's standard goal distribution; `{"task": NAME}`:
+            another task of the same observation layout).
         policy: "actor" (the best policy) or "cvae" (the run's final CVAE alone as a policy:
             the one a later run carries).
         seed_offset: added to the cell's seed to seed the evaluation's episodes.

@@ -7,14 +7,22 @@ vanilla HER; (b) `policy`, starting from the source's best policy (networks and 
 (c) `cvae`, random initialisation, guided by the source's CVAE, which keeps learning on the
 target; (d) `both`. Tasks of other sizes are carried through their feature map
 (`tasks.common.features`). Further source tasks (`also_from`) add (c′) `cvae_fused`: (c) with
-the CVAEs of every source fused into one prior (`agent.cvae.fusion`).
+the CVAEs of every source fused into one prior (`agent.cvae.fusion`). Named parts (`seeing`)
+add (c″) `cvae_seeing`: (c) with a CVAE that sees only those parts (`agent.cvae.condition_on`),
+learnt by a source run of its own, `source_seeing`.
+
+Where transfer is lost: every source run evaluates its CVAE alone as a policy on its own task
+(`cvae_own.json`) and on the target before anything is trained there (`cvae_target.json`), and
+its policy on the target (`actor_target.json`), where its hand-offs are kept.
 """
 
 import dataclasses
 
 from agents.cvae.config import CVAEConfig
 from experiments.config import TrainConfig
-from experiments.studies import Cell, Comparison, Study
+from experiments.studies import Cell, Comparison, Evaluation, Study
+
+DIAGNOSIS_EPISODES = 100
 
 LABELS = (
     ("source", "source"),
@@ -23,7 +31,32 @@ LABELS = (
     ("cvae", "(c) source CVAE"),
     ("both", "(d) both"),
     ("cvae_fused", "(c') fused CVAEs"),
+    ("source_seeing", "source, CVAE seeing named parts"),
+    ("cvae_seeing", "(c'') source CVAE seeing named parts"),
 )
+
+
+def diagnosis(target_task: str) -> tuple[Evaluation, ...]:
+    """A source run's evaluations of where transfer is lost (the module's docstring)."""
+    on_target = (("task", target_task),)
+    return (
+        Evaluation(
+            file="cvae_own.json", episodes=DIAGNOSIS_EPISODES, policy="cvae", required=False
+        ),
+        Evaluation(
+            file="cvae_target.json",
+            episodes=DIAGNOSIS_EPISODES,
+            policy="cvae",
+            task_settings=on_target,
+            required=False,
+        ),
+        Evaluation(
+            file="actor_target.json",
+            episodes=DIAGNOSIS_EPISODES,
+            task_settings=on_target,
+            required=False,
+        ),
+    )
 
 
 def task_transfer_study(
@@ -36,6 +69,7 @@ def task_transfer_study(
     thresholds: tuple[float, ...],
     shared_source_seed: int | None = None,
     also_from: tuple[TrainConfig, ...] = (),
+    seeing: tuple[str, ...] = (),
 ) -> Study:
     """The source cell(s) and the target's conditions.
 
@@ -46,9 +80,10 @@ def task_transfer_study(
         shared_source_seed: one source run of this seed for every seed of the target;
             None: a source run per seed.
         also_from: source runs of further tasks whose CVAEs are fused into (c′).
+        seeing: the named parts the CVAE of (c″) and of its source run sees (none: no (c″)).
     """
     seeds = None if shared_source_seed is None else (shared_source_seed,)
-    common = dict(condition="source", seeds=seeds)
+    common = dict(condition="source", seeds=seeds, evaluations=diagnosis(target.task))
     cells = [Cell(name="source", config=source, stratum=source.task, **common)]
     for index, further in enumerate(also_from):
         cells.append(
@@ -83,6 +118,38 @@ def task_transfer_study(
         comparisons += [
             Comparison(condition="cvae_fused", baseline="scratch"),
             Comparison(condition="cvae_fused", baseline="cvae"),
+        ]
+    if seeing:
+        sees = dataclasses.replace(source.agent.cvae, condition_on=seeing)
+        cells.append(
+            Cell(
+                name="source_seeing",
+                config=dataclasses.replace(
+                    source, agent=dataclasses.replace(source.agent, cvae=sees)
+                ),
+                stratum=source.task,
+                **{**common, "condition": "source_seeing"},
+            )
+        )
+        guided_seeing = dataclasses.replace(
+            guided,
+            agent=dataclasses.replace(
+                guided.agent,
+                cvae=dataclasses.replace(guided.agent.cvae, condition_on=seeing),
+            ),
+        )
+        cells.append(
+            Cell(
+                name="cvae_seeing",
+                config=guided_seeing,
+                cvae_from=("source_seeing",),
+                condition="cvae_seeing",
+                **arm,
+            )
+        )
+        comparisons += [
+            Comparison(condition="cvae_seeing", baseline="scratch"),
+            Comparison(condition="cvae_seeing", baseline="cvae"),
         ]
     return Study(
         name=name,

@@ -1,5 +1,6 @@
 """Does what was learnt rotating a cube make rotating an egg faster to learn, carried as the
-cube's policy, its CVAE, both, or the cube's and the pen's CVAEs fused?"""
+cube's policy, its CVAE, both, the cube's and the pen's CVAEs fused, or a CVAE of the cube that
+sees only the hand and the object's pose relative to its target?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
@@ -21,7 +22,8 @@ SOURCE = dict(
 STUDY = task_transfer_study(
     name="task_transfer_hand_block_to_egg",
     question="the hand's cube (rotate z), then the egg: does the cube's policy, its CVAE, both, "
-    "or the cube's and the pen's CVAEs fused make the egg faster to learn?",
+    "the cube's and the pen's CVAEs fused, or a cube CVAE that sees only the hand and the "
+    "object's pose relative to its target make the egg faster to learn?",
     source=TrainConfig(task="hand_block_rotate_z", **SOURCE),
     also_from=(TrainConfig(task="hand_pen_rotate", **SOURCE),),
     target=TrainConfig(
@@ -29,4 +31,7 @@ STUDY = task_transfer_study(
     ),
     guidance=CVAEConfig(kl_weight=0.05, kl_samples=8, kl_min_std=0.2),
     thresholds=(0.1, 0.2),
+    # (c''): a prior over the hand's own state and the object's pose relative to its target,
+    # nothing of where the object is: what rotating a cube and an egg share.
+    seeing=("hand_qpos", "hand_qvel", "goal_minus_achieved"),
 )

@@ -14,7 +14,12 @@ from agents.checkpoint import CheckpointError
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
 from agents.her import normalization
-from agents.her.preprocessing import GOAL_RELATIVE, condition_size, cvae_condition
+from agents.her.preprocessing import (
+    GOAL_RELATIVE,
+    condition_parts,
+    condition_size,
+    cvae_condition,
+)
 from agents.learner import policy_params
 from agents.registry import make_learner
 from tasks.common.goals import GoalSpec, position_goal_fns
@@ -108,3 +113,19 @@ def test_a_conditioned_cvae_trains_and_is_carried_down_a_chain(tmp_path):
     )
     summary = train(second, progress=False)
     assert np.isfinite(summary["final_eval_success"])
+
+
+@pytest.mark.parametrize("name", ["hand_block_rotate_z", "hand_egg_rotate"])
+def test_the_hand_objects_name_their_pose_as_the_achieved_goal(name):
+    import tasks
+
+    env = tasks.load(name)
+    timestep = env.reset()
+    spec = env.task.goal_spec
+    offset, size = condition_parts(spec)[spec.achieved_field]
+    observation = timestep.observation
+    np.testing.assert_array_equal(
+        observation["observation"][offset : offset + size], observation["achieved_goal"]
+    )
+    # So the cube's and the egg's CVAE can see the object's pose relative to its target.
+    assert condition_size(spec, ("hand_qpos", "hand_qvel", GOAL_RELATIVE)) == 24 + 24 + 7

@@ -404,3 +404,60 @@ def test_the_carried_cvae_scores_a_policys_actions_by_their_iwae_likelihood(fini
     assert cvae_log_likelihood(config, kept / study.CVAE, episodes, 0, samples=64) == tight
     away = episodes._replace(action=episodes.action + 5.0)
     assert cvae_log_likelihood(config, kept / study.CVAE, away, 0, samples=64) < tight - 1.0
+
+
+def test_an_evaluation_on_another_task_acts_there_with_the_runs_own_networks(
+    finished, tmp_path, monkeypatch
+):
+    from experiments import evaluation
+
+    toy, where = finished
+    calls = []
+    monkeypatch.setattr(
+        evaluation,
+        "evaluate_cvae",
+        lambda saved, path, *rest: (
+            calls.append(("cvae", saved["task"], path.name, rest[2])) or 0.25
+        ),
+    )
+    monkeypatch.setattr(
+        evaluation,
+        "evaluate_policy",
+        lambda task, path, *rest, task_kwargs: (
+            calls.append(("actor", task, path.name, task_kwargs)) or (0.5, None)
+        ),
+    )
+    kept = _kept(where, toy, "cvae/0")
+    elsewhere = (("task", "fetch_push"), ("reward_type", "dense"))
+    for policy in ("cvae", "actor"):
+        out = tmp_path / policy
+        out.mkdir()
+        file = Evaluation(file="x.json", episodes=2, policy=policy, task_settings=elsewhere)
+        study.evaluate(0, file, where.run_dir(toy, toy.cell("cvae/0"), 0), out)
+        assert json.loads((out / "x.json").read_text())["success_rate"] in (0.25, 0.5)
+    assert [c[:3] for c in calls] == [
+        ("cvae", "fetch_push", "cvae.npz"),
+        ("actor", "fetch_push", "best.npz"),
+    ]
+    assert all(c[3]["reward_type"] == "dense" for c in calls)
+    assert kept.exists()
+
+
+def test_the_cube_to_egg_study_declares_a_prior_that_sees_named_parts_and_its_diagnosis():
+    from experiments import studies
+
+    egg = studies.get("task_transfer_hand_block_to_egg")
+    source, seeing = egg.cell("source_seeing"), egg.cell("cvae_seeing")
+    parts = ("hand_qpos", "hand_qvel", "goal_minus_achieved")
+    assert source.config.agent.cvae.condition_on == parts == seeing.config.agent.cvae.condition_on
+    assert source.config.task == "hand_block_rotate_z" and seeing.config.task == "hand_egg_rotate"
+    assert seeing.cvae_from == ("source_seeing",) and not seeing.policy_from
+    # Everything else as the cube's source and (c).
+    unseeing = dataclasses.replace(source.config.agent.cvae, condition_on=())
+    assert unseeing == egg.cell("source").config.agent.cvae
+    assert {"cvae_seeing vs scratch", "cvae_seeing vs cvae"} <= {c.name for c in egg.comparisons}
+    for name in ("source", "source_seeing"):
+        files = {e.file: e for e in egg.cell(name).evaluations}
+        assert set(files) == {"cvae_own.json", "cvae_target.json", "actor_target.json"}
+        assert dict(files["cvae_target.json"].task_settings) == {"task": "hand_egg_rotate"}
+        assert not any(e.required for e in files.values())

@@ -488,6 +488,9 @@ class StudyConfig(grid.RayOptions):
     """Print what would train, what is kept and what waits for what; train nothing."""
     report_only: bool = False
     """Train nothing: rebuild the study's report from its kept files."""
+    prune_handoffs: bool = False
+    """Train nothing: remove the kept hand-offs that no cell left to run reads (a finished
+    chain's checkpoints; of `--cells` only, when given), then rebuild the report."""
     run_root: pathlib.Path = RUNS
     """Where the runs train (`<run-root>/<study>/...`)."""
     results: pathlib.Path = RESULTS
@@ -515,7 +518,11 @@ def main(config: StudyConfig) -> str:
         text = plan_text(study, plan(study, seeds, where, config.cells))
         print(text)
         return text
-    if not config.report_only:
+    if config.prune_handoffs:
+        from experiments.study_prune import prune, prune_text
+
+        print(prune_text(study, prune(study, seeds, where, config.cells)))
+    elif not config.report_only:
         start = time.perf_counter()
         run(study, seeds, where, config, config.external_python, config.cells)
         print(f"{study.name}: every cell kept ({time.perf_counter() - start:.0f} s)")

@@ -461,3 +461,43 @@ def test_the_cube_to_egg_study_declares_a_prior_that_sees_named_parts_and_its_di
         assert set(files) == {"cvae_own.json", "cvae_target.json", "actor_target.json"}
         assert dict(files["cvae_target.json"].task_settings) == {"task": "hand_egg_rotate"}
         assert not any(e.required for e in files.values())
+
+
+def test_pruning_removes_the_hand_offs_nothing_left_reads_and_a_new_reader_retrains(
+    finished, tmp_path
+):
+    from experiments.study_prune import prune, prune_text
+
+    toy, where = finished
+    clone = study.Where(tmp_path / "runs", tmp_path / "results")
+    shutil.copytree(where.results, clone.results)
+    # `--cells scratch/0`: that cell's hand-off only.
+    removed = prune(toy, (0,), clone, only=("scratch/0",))
+    assert [p.relative_to(_kept(clone, toy, "scratch/0")).as_posix() for p, _ in removed] == [
+        study.POLICY
+    ]
+    assert study.handoff_present(_kept(clone, toy, "cvae/0"), (study.CVAE,))
+    # A source that every seed's cell reads (a shared task-transfer source) keeps its hand-off.
+    shared = dataclasses.replace(
+        toy,
+        cells=tuple(
+            dataclasses.replace(c, needs_seed=0) if c.name == "cvae/1" else c for c in toy.cells
+        ),
+    )
+    assert prune(shared, (0,), clone) == []
+    # Every reader is kept: the rest goes, with its listing; the curves and evaluations stay.
+    removed = prune(toy, (0,), clone)
+    assert [p.name for p, _ in removed] == ["cvae.npz"]
+    assert "removed 1 kept hand-offs" in prune_text(toy, removed)
+    for name in ("scratch/0", "cvae/0"):
+        assert not (_kept(clone, toy, name) / "checkpoints").exists()
+        assert not (_kept(clone, toy, name) / study.HANDOFF).exists()
+        assert (_kept(clone, toy, name) / "metrics.jsonl").exists()
+    assert (_kept(clone, toy, "policy/1") / "standard_eval.json").exists()
+    steps = study.plan(toy, (0,), clone)
+    assert study.plan_text(toy, steps).splitlines()[-1] == "to train: 0, kept: 4, waiting: 0"
+    assert prune(toy, (0,), clone) == []
+    # A reader to run again (its kept copy gone) trains its source again for the hand-off.
+    shutil.rmtree(_kept(clone, toy, "cvae/1"))
+    steps = {s.key: s for s in study.plan(toy, (0,), clone)}
+    assert steps["cvae/0/seed_0"].why == "again: its kept copy lacks a hand-off"

@@ -318,6 +318,11 @@ def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: 
     settings = {**saved, **dict(evaluation.task_settings)}
     options = env_kwargs(settings)
     seed = cell_seed + evaluation.seed_offset
+    if (why := _other_layout(saved, settings)) is not None:
+        print(f"{out / evaluation.file}: not made: {why}")
+        record = {"episodes": evaluation.episodes, "success_rate": None, "not_made": why}
+        io.write_text_atomic(out / evaluation.file, json.dumps(record) + "\n")
+        return
     if evaluation.policy == "cvae":  # built as the run built it, acting on `settings`' task
         success = evaluate_cvae(
             {**saved, "task": settings["task"]}, folder / CVAE, evaluation.episodes, seed, options
@@ -328,6 +333,20 @@ def evaluate(cell_seed: int, evaluation: Evaluation, folder: pathlib.Path, out: 
         )
     record = {"episodes": evaluation.episodes, "success_rate": success}
     io.write_text_atomic(out / evaluation.file, json.dumps(record) + "\n")
+
+
+def _other_layout(saved: dict, settings: dict) -> str | None:
+    """Why a run's networks cannot act on the evaluation's task (None: they can)."""
+    if settings["task"] == saved["task"]:
+        return None
+    import tasks
+    from experiments.config import env_kwargs
+
+    specs = [tasks.load(c["task"], **env_kwargs(c)).task.goal_spec for c in (saved, settings)]
+    layouts = [(s.observation_fields, s.goal_fields, s.action_dim) for s in specs]
+    if layouts[0] == layouts[1]:
+        return None
+    return f"{saved['task']} and {settings['task']} have other observation or goal parts"
 
 
 def keep_cell(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> None:

@@ -233,8 +233,10 @@ def cells_table(study: Study, kept) -> str:
                 text += f" ({never} never)"
             line += f" {text} |"
         for file in evaluation_files:
-            values = [
-                r.evaluations[file]["success_rate"] for r in runs.values() if file in r.evaluations
+            values = [  # None: not made (another task's layout)
+                r.evaluations[file]["success_rate"]
+                for r in runs.values()
+                if r.evaluations.get(file, {}).get("success_rate") is not None
             ]
             line += f" {summarize.spread(values, lambda v: f'{v:.2f}') if values else '-'} |"
         lines.append(line)

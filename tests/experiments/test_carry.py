@@ -97,7 +97,11 @@ def test_a_task_transfer_study_carries_through_feature_maps_and_fuses_its_source
         thresholds=(0.5,),
     )
     keep = ("source", "source_1", "both", "cvae_fused")
-    cells = tuple(c for c in built.cells if c.name in keep)
+
+    def few(cell):  # the sources' diagnosis, in 2 episodes
+        return tuple(dataclasses.replace(e, episodes=2) for e in cell.evaluations)
+
+    cells = tuple(dataclasses.replace(c, evaluations=few(c)) for c in built.cells if c.name in keep)
     transfer = Study(name=built.name, question=built.question, cells=cells, seeds=(0,))
     where = study.Where(tmp_path / "runs", tmp_path / "results")
     study.run(transfer, (0,), where, grid.RayOptions())
@@ -114,6 +118,20 @@ def test_a_task_transfer_study_carries_through_feature_maps_and_fuses_its_source
     assert fused["agent"]["cvae"]["fusion"] == "ensemble" and fused["agent"]["cvae"]["enabled"]
     text = study.plan_text(transfer, study.plan(transfer, (0,), where))
     assert text.endswith("to train: 0, kept: 4, waiting: 0")
+
+    # The sources' diagnosis on the target: pick-and-place's networks act on push (the same
+    # parts); reach's cannot, and its record says why.
+    def record(name, file):
+        return json.loads((where.kept_dir(transfer, transfer.cell(name), 0) / file).read_text())
+
+    assert 0.0 <= record("source_1", "actor_target.json")["success_rate"] <= 1.0
+    assert 0.0 <= record("source_1", "cvae_target.json")["success_rate"] <= 1.0
+    for file in ("actor_target.json", "cvae_target.json"):
+        made = record("source", file)
+        assert (
+            made["success_rate"] is None and "other observation or goal parts" in made["not_made"]
+        )
+    assert record("source", "cvae_own.json")["success_rate"] is not None
 
 
 @pytest.fixture(scope="module")

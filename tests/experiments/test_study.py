@@ -429,6 +429,14 @@ def test_an_evaluation_on_another_task_acts_there_with_the_runs_own_networks(
     )
     kept = _kept(where, toy, "cvae/0")
     elsewhere = (("task", "fetch_push"), ("reward_type", "dense"))
+    # Reach's networks cannot act on push: the record says so, and nothing is evaluated.
+    file = Evaluation(file="x.json", episodes=2, policy="cvae", task_settings=elsewhere)
+    study.evaluate(0, file, kept, tmp_path)
+    record = json.loads((tmp_path / "x.json").read_text())
+    assert record["success_rate"] is None and "fetch_reach and fetch_push" in record["not_made"]
+    assert calls == []
+    # Where they can (the same parts), each acts on the other task (test_carry runs one).
+    monkeypatch.setattr(study, "_other_layout", lambda saved, settings: None)
     for policy in ("cvae", "actor"):
         out = tmp_path / policy
         out.mkdir()

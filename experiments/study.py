@@ -341,10 +341,16 @@ def _other_layout(saved: dict, settings: dict) -> str | None:
         return None
     import tasks
     from experiments.config import env_kwargs
+    from tasks.common.features import feature_map
 
-    specs = [tasks.load(c["task"], **env_kwargs(c)).task.goal_spec for c in (saved, settings)]
-    layouts = [(s.observation_fields, s.goal_fields, s.action_dim) for s in specs]
-    if layouts[0] == layouts[1]:
+    source, target = (
+        tasks.load(c["task"], **env_kwargs(c)).task.goal_spec for c in (saved, settings)
+    )
+    try:  # the networks carry over unchanged only through an identity map
+        same = feature_map(source, target, saved["task"], settings["task"]).identity
+    except ValueError:
+        same = False
+    if same and source.action_dim == target.action_dim:
         return None
     return f"{saved['task']} and {settings['task']} have other observation or goal parts"
 

@@ -18,7 +18,7 @@ from experiments.studies import Study
 from experiments.study import CVAE, POLICY, Where, key, pairs, plan, reads
 
 
-def still_read(study: Study, steps) -> set[tuple[str, str]]:
+def still_read(steps) -> set[tuple[str, str]]:
     """(cell/seed key, hand-off file) read by a step that is not kept yet."""
     found = set()
     for step in steps:
@@ -42,7 +42,7 @@ def prune(
         The files removed and their sizes in bytes.
     """
     steps = plan(study, seeds, where)
-    needed = still_read(study, steps)
+    needed = still_read(steps)
     chosen = {key(cell.name, seed) for cell, seed in pairs(study, seeds, only)}
     shared = {name for c in study.cells if c.needs_seed is not None for name in c.policy_from}
     shared |= {name for c in study.cells if c.needs_seed is not None for name in c.cvae_from}
@@ -63,8 +63,8 @@ def prune(
             path = kept / name
             removed.append((path, path.stat().st_size if path.exists() else 0))
             path.unlink(missing_ok=True)
-            if (kept / name).parent != kept and not any((kept / name).parent.iterdir()):
-                (kept / name).parent.rmdir()
+            if path.parent != kept and not any(path.parent.iterdir()):
+                path.parent.rmdir()
         if left:
             io.write_text_atomic(listing, json.dumps(left, indent=2) + "\n")
         else:

@@ -70,32 +70,38 @@ def relative_variants(parts: tuple[str, ...], prior_eps: float = 0.3) -> tuple[V
     behaviour steps so that the replay holds its successes; (d') `both_relative` and (d'')
     `both_explore`, each of those from the best earlier policy, compared with (b)."""
     relative = (("condition_on", parts),)
-    explore = (*relative, ("prior_eps", prior_eps))
-    return (
+    guided = (
         Variant(
             name="cvae_relative", label="(c') accumulating CVAE, goal-relative", changes=relative
         ),
         Variant(
             name="cvae_explore",
             label="(c'') goal-relative CVAE, also an explorer",
-            changes=explore,
+            changes=(*relative, ("prior_eps", prior_eps)),
             compared_with=("cvae_relative",),
         ),
-        Variant(
-            name="both_relative",
-            label="(d') best earlier policy + goal-relative CVAE",
-            changes=relative,
-            policy=True,
-            compared_with=("best_earlier",),
-        ),
-        Variant(
-            name="both_explore",
-            label="(d'') best earlier policy + goal-relative explorer CVAE",
-            changes=explore,
-            policy=True,
-            compared_with=("best_earlier", "both_relative"),
-        ),
     )
+    labels = (
+        "(d') best earlier policy + goal-relative CVAE",
+        "(d'') best earlier policy + goal-relative explorer CVAE",
+    )
+    return guided + tuple(map(_from_policy, guided, labels))
+
+
+def _from_policy(variant: Variant, label: str) -> Variant:
+    """The (d) variant of the (c) variant `variant`: its CVAE from the best earlier policy,
+    compared with (b) and with the (d) variants of what `variant` is compared with."""
+    return dataclasses.replace(
+        variant,
+        name=_both(variant.name),
+        label=label,
+        policy=True,
+        compared_with=("best_earlier", *map(_both, variant.compared_with)),
+    )
+
+
+def _both(name: str) -> str:
+    return name.replace("cvae", "both", 1)
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)

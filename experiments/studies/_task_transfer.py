@@ -89,10 +89,7 @@ def task_transfer_study(
         cells.append(
             Cell(name=f"source_{index + 1}", config=further, stratum=further.task, **common)
         )
-    guided = dataclasses.replace(
-        target,
-        agent=dataclasses.replace(target.agent, cvae=dataclasses.replace(guidance, enabled=True)),
-    )
+    guided = _with_cvae(target, dataclasses.replace(guidance, enabled=True))
     arm = dict(stratum=target.task, needs_seed=shared_source_seed)
     cells += [
         Cell(name="scratch", config=target, condition="scratch", stratum=target.task),
@@ -120,28 +117,22 @@ def task_transfer_study(
             Comparison(condition="cvae_fused", baseline="cvae"),
         ]
     if seeing:
-        sees = dataclasses.replace(source.agent.cvae, condition_on=seeing)
+
+        def sees(config: TrainConfig) -> TrainConfig:
+            return _with_cvae(config, dataclasses.replace(config.agent.cvae, condition_on=seeing))
+
         cells.append(
             Cell(
                 name="source_seeing",
-                config=dataclasses.replace(
-                    source, agent=dataclasses.replace(source.agent, cvae=sees)
-                ),
+                config=sees(source),
                 stratum=source.task,
                 **{**common, "condition": "source_seeing"},
             )
         )
-        guided_seeing = dataclasses.replace(
-            guided,
-            agent=dataclasses.replace(
-                guided.agent,
-                cvae=dataclasses.replace(guided.agent.cvae, condition_on=seeing),
-            ),
-        )
         cells.append(
             Cell(
                 name="cvae_seeing",
-                config=guided_seeing,
+                config=sees(guided),
                 cvae_from=("source_seeing",),
                 condition="cvae_seeing",
                 **arm,
@@ -159,3 +150,7 @@ def task_transfer_study(
         comparisons=tuple(comparisons),
         labels=LABELS,
     )
+
+
+def _with_cvae(config: TrainConfig, cvae: CVAEConfig) -> TrainConfig:
+    return dataclasses.replace(config, agent=dataclasses.replace(config.agent, cvae=cvae))

@@ -14,7 +14,8 @@ CVAE that learns beside the agent and guides nothing, as the transfer studies' s
 the moment-matched KL term with 8 CVAE samples (the CVAE study's setting); `kl_mc` the
 Monte-Carlo KL with 8 samples of pi~ and the IWAE estimate (K = 8) of log p(a | s, g);
 `kl_quarter` the moment KL with the CVAE trained and the KL estimated on a quarter of each
-batch; `kl_quarter_narrow` that with the CVAE's two hidden layers as wide as the agent's.
+batch; `kl_quarter_narrow` that with the CVAE's two hidden layers as wide as the agent's;
+`kl_quarter_narrow_4` that with the moment KL of 4 CVAE samples instead of 8.
 Every learner's cycles are timed in turn (vanilla's first), and its step time and FLOPs are
 given as ratios to vanilla's of the same process.
 """
@@ -48,7 +49,16 @@ class LearnerThroughputConfig:
     matmul_size: int = 1024
     """Side of the square float32 matrices of the matmul-rate measurement."""
     variants: tuple[
-        Literal["vanilla", "cvae", "variance", "kl", "kl_mc", "kl_quarter", "kl_quarter_narrow"],
+        Literal[
+            "vanilla",
+            "cvae",
+            "variance",
+            "kl",
+            "kl_mc",
+            "kl_quarter",
+            "kl_quarter_narrow",
+            "kl_quarter_narrow_4",
+        ],
         ...,
     ] = ("vanilla",)
     """Learners to measure (see the module docstring): each sets its CVAE settings over
@@ -71,17 +81,18 @@ VARIANTS = {
     ),
     "kl_quarter": dict(enabled=True, kl_weight=0.05, kl_samples=8),
     "kl_quarter_narrow": dict(enabled=True, kl_weight=0.05, kl_samples=8),
+    "kl_quarter_narrow_4": dict(enabled=True, kl_weight=0.05, kl_samples=4),
 }
 
 
 def variant_cvae(agent: AgentConfig, batch_size: int, variant: str):
     """The CVAE settings of `variant` over `agent.cvae`'s: `kl_quarter` trains the CVAE and
-    estimates the KL on a quarter of the batch's rows, `kl_quarter_narrow` also with the CVAE's
-    hidden layers as wide as the agent's (two of them)."""
+    estimates the KL on a quarter of the batch's rows, `kl_quarter_narrow` (and `_4`) also with
+    the CVAE's hidden layers as wide as the agent's (two of them)."""
     cvae = dataclasses.replace(agent.cvae, **VARIANTS[variant])
     if variant.startswith("kl_quarter"):
         cvae = dataclasses.replace(cvae, batch_size=max(1, batch_size // 4))
-    if variant == "kl_quarter_narrow":
+    if variant.startswith("kl_quarter_narrow"):
         cvae = dataclasses.replace(cvae, hidden_sizes=agent.hidden_sizes[:2])
     return cvae
 

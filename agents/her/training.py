@@ -129,12 +129,12 @@ def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept)
     metrics = {}
     if parts.cvae is not None:
         rows = guided.rows
-        weights = jnp.ones_like(batch.reward) if weights is None else weights
+        weights = jnp.ones_like(batch.reward[rows]) if weights is None else weights
         cvae_state, metrics = parts.cvae.train_step(
-            state.cvae_state, guided.condition, batch.action[rows], weights[rows], key
+            state.cvae_state, guided.condition, batch.action[rows], weights, key
         )
         state = state._replace(cvae_state=cvae_state)
-        metrics.update(cvae_data.kept_fractions(weights[rows], batch.relabelled[rows]))
+        metrics.update(cvae_data.kept_fractions(weights, batch.relabelled[rows]))
     if parts.use_kl:
         state, kl_metrics = guidance.kl_metrics_and_alpha(
             parts.config, state, kl, guided.alpha, kept, guided.q_filter is not None
@@ -164,12 +164,15 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
         )
         weights = None
         if parts.cvae is not None:
+            # Only the CVAE's rows (the first `cvae.batch_size`) are weighed: the rest of the
+            # batch trains the actor and critic alone.
+            rows = slice(None, config.cvae.batch_size)
             weights = cvae_data.transition_weights(
                 config.cvae,
                 replay.episodes,
-                batch.episode,
-                batch.step,
-                batch.goal,
+                batch.episode[rows],
+                batch.step[rows],
+                batch.goal[rows],
                 goal_spec.success_fn,
                 goal_spec.reward_fn,
                 parts.discount,

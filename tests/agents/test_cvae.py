@@ -198,6 +198,8 @@ GUIDED = {
     "iwae_dense_weights": dict(
         enabled=True, objective="iwae", iwae_samples=2, data="all_weighted", time_decay=0.1
     ),
+    # The CVAE on a quarter of the rows: only those rows are weighed and trained on.
+    "kl_quarter_rows": dict(enabled=True, kl_weight=0.1, batch_size=8, data="all_weighted"),
 }
 
 

@@ -384,3 +384,31 @@ def test_the_step_draws_its_cvae_samples_once_and_computes_the_same_loss():
     assert float(kl_here) > 0 and float(kept_here) == float(kept_once)
     np.testing.assert_allclose(drawn_once, drawn_here, rtol=1e-6)
     np.testing.assert_allclose(kl_once, kl_here, rtol=1e-6)
+
+
+def test_the_cvae_weighs_and_trains_on_its_own_rows_only():
+    """With `cvae.batch_size` set, the cycle weighs only the CVAE's rows (the first of the
+    random HER batch) and trains on them with the weights the whole batch's would give them."""
+    from agents.cvae import data as cvae_data
+    from agents.cvae.config import CVAEConfig
+    from agents.her import sampling
+
+    cvae = CVAEConfig(enabled=True, hidden_sizes=(8,), kl_weight=0.5, kl_samples=4, batch_size=8)
+    config = dataclasses.replace(TINY, cvae=cvae, n_batches=1)
+    learner = make_learner(config, SPEC)
+    episodes = _episodes(np.random.default_rng(4))
+    replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
+    state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
+    _, metrics = jax.jit(learner.train_cycle)(state, replay)
+    # The cycle's one batch, drawn as the cycle draws it, and the weights of all its rows.
+    _, sample_key = jax.random.split(state.key)
+    batch = sampling.sample_transitions(
+        sample_key, replay, 32, config.replay_strategy, config.future_p, REWARD_FN
+    )
+    whole = cvae_data.transition_weights(
+        cvae, replay.episodes, batch.episode, batch.step, batch.goal, SUCCESS_FN, REWARD_FN, 0.98
+    )
+    kept = np.asarray(whole) > 0
+    # Hindsight goals are met later: the rows differ, so the shares tell the rows apart.
+    assert 0 < kept[:8].mean() and kept[:8].mean() != kept.mean()
+    assert float(metrics["cvae/data_fraction"]) == pytest.approx(kept[:8].mean())

@@ -108,7 +108,7 @@ class Comparison:
         return f"{self.condition} vs {self.baseline}"
 
 
-SECTIONS = ("time", "frontier", "wall_clock")
+SECTIONS = ("time", "frontier", "wall_clock", "transfer")
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -127,7 +127,9 @@ class Study:
             threshold and seconds per 100k env steps of physics, acting, learner and
             evaluation), "frontier" (a figure: minutes against env steps to the first
             threshold, one point per condition), "wall_clock" (the grid's wall-clock times,
-            from `wall_clock.json` of its kept results, written by `experiments.ray_bench`).
+            from `wall_clock.json` of its kept results, written by `experiments.ray_bench`),
+            "transfer" (per condition, each later stratum's steps to the first threshold over
+            those of its chain's first stratum, paired by seed: the goal-transfer studies').
     """
 
     name: str

@@ -243,4 +243,5 @@ def goal_transfer_study(
         thresholds=thresholds,
         comparisons=comparisons(conditions, variants),
         labels=LABELS + tuple((v.name, v.label) for v in variants),
+        sections=("transfer",),
     )

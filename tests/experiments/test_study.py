@@ -204,20 +204,27 @@ def test_the_entry_point_lists_and_plans_the_registered_studies(capsys):
 # --- the report's intervals ------------------------------------------------------------------
 
 
-def _synthetic(root: pathlib.Path, seeds: int, difference: float) -> tuple[Study, study.Where]:
-    """Kept runs of two conditions on three strata whose mean success differs by `difference`
-    plus seeded noise (no training)."""
+def _synthetic(
+    root: pathlib.Path,
+    seeds: int,
+    difference: float,
+    strata: int = 3,
+    names=("x", "y"),
+    study_name: str = "synthetic",
+) -> tuple[Study, study.Where]:
+    """Kept runs of two conditions (`names`) on `strata` strata whose mean success differs by
+    `difference` plus seeded noise (no training)."""
     base = tiny_config(pathlib.Path("unused"))
     cells = tuple(
         Cell(name=f"{c}/{s}", config=base, condition=c, stratum=str(s))
-        for c in ("x", "y")
-        for s in range(3)
+        for c in names
+        for s in range(strata)
     )
     synthetic = Study(
-        name="synthetic",
+        name=study_name,
         question="a known difference",
         cells=cells,
-        comparisons=(Comparison(condition="x", baseline="y"),),
+        comparisons=(Comparison(condition=names[0], baseline=names[1]),),
     )
     where = study.Where(root / "runs", root / "results")
     generator = np.random.default_rng(0)
@@ -227,7 +234,7 @@ def _synthetic(root: pathlib.Path, seeds: int, difference: float) -> tuple[Study
             folder.mkdir(parents=True)
             config = {**json.loads(json.dumps(_plain(base))), "seed": seed}
             (folder / "config.json").write_text(json.dumps(config))
-            level = 0.4 + (difference if cell.condition == "x" else 0.0)
+            level = 0.4 + (difference if cell.condition == names[0] else 0.0)
             values = np.clip(level + 0.15 * generator.standard_normal(base.epochs), 0, 1)
             records = [
                 {"epoch": i, "env_steps": 100 * (i + 1), "wall_clock": 1.0, "eval/success_rate": v}
@@ -235,6 +242,68 @@ def _synthetic(root: pathlib.Path, seeds: int, difference: float) -> tuple[Study
             ]
             (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
     return synthetic, where
+
+
+def test_a_one_panel_figure_holds_its_title_and_a_legend_of_long_names(tmp_path):
+    import matplotlib.pyplot as plt
+
+    names = tuple(f"condition_{i}_with_a_name_as_long_as_the_studies_give" for i in range(2))
+    long_name = "a_study_name_as_long_as_the_longest_we_keep"
+    synthetic, where = _synthetic(tmp_path, 3, 0.2, strata=1, names=names, study_name=long_name)
+    fig = study_report.curves_figure(synthetic, study_report.collect(synthetic, where))
+    renderer = fig.canvas.get_renderer()
+    frame = fig.bbox
+    texts = [fig.get_suptitle(), *(t.get_text() for t in fig.legends[0].get_texts())]
+    assert texts[1:] == list(names) and synthetic.name in texts[0]
+    for artist in (fig._suptitle, fig.legends[0]):
+        box = artist.get_window_extent(renderer)
+        assert (
+            frame.x0 <= box.x0 and box.x1 <= frame.x1 and frame.y0 <= box.y0 <= box.y1 <= frame.y1
+        )
+    # The legend sits below the panel, not over it.
+    assert (
+        fig.legends[0].get_window_extent(renderer).y1 <= fig.axes[0].get_window_extent(renderer).y0
+    )
+    plt.close(fig)
+
+
+def test_the_transfer_table_sets_each_later_setting_against_its_chains_first(tmp_path):
+    base = tiny_config(pathlib.Path("unused"))
+    cells = (
+        Cell(name="a/0", config=base, condition="a", stratum="0"),
+        Cell(name="a/1", config=base, condition="a", stratum="1", policy_from=("a/0",)),
+        Cell(name="b/1", config=base, condition="b", stratum="1", policy_from=("a/0",)),
+    )
+    chain = Study(name="chain", question="q", cells=cells, sections=("transfer",))
+    where = study.Where(tmp_path / "runs", tmp_path / "results")
+    # Steps to 0.5: a/0 at its last epoch (300 steps), a/1 at 200, b/1 at 100 except in seed
+    # 2, which never gets there.
+    reach = {"a/0": 2, "a/1": 1, "b/1": 0}
+    for cell in cells:
+        for seed in range(3):
+            folder = where.kept_dir(chain, cell, seed)
+            folder.mkdir(parents=True)
+            config = {**json.loads(json.dumps(_plain(base))), "seed": seed}
+            (folder / "config.json").write_text(json.dumps(config))
+            at = None if (cell.name, seed) == ("b/1", 2) else reach[cell.name]
+            records = [
+                {
+                    "epoch": i,
+                    "env_steps": 100 * (i + 1),
+                    "wall_clock": 1.0,
+                    "eval/success_rate": 0.6 if at is not None and i >= at else 0.1,
+                }
+                for i in range(base.epochs)
+            ]
+            (folder / "metrics.jsonl").write_text("".join(json.dumps(r) + "\n" for r in records))
+    assert {c: cell.name for c, cell in study_report.first_setting_cells(chain).items()} == {
+        "a": "a/0",
+        "b": "a/0",
+    }
+    rows = study_report.transfer_table(chain, study_report.collect(chain, where)).splitlines()
+    assert rows[2] == "| a | 3 | 0.67 [0.67, 0.67] (3) | 1 0.67 |"
+    assert rows[3] == "| b | 3 | 0.33 [0.33, 0.33] (2); 1 by the first only | 1 0.33 |"
+    assert "## Transfer within each condition" in study_report.render(chain, where, tmp_path)
 
 
 def _plain(config):

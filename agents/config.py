@@ -89,6 +89,11 @@ class AgentConfig:
         for name in ("batch_size", "n_batches", "buffer_size", "replay_k"):
             if int(getattr(self, name)) != getattr(self, name):
                 raise ValueError(f"agent.{name} must be an integer, got {getattr(self, name)}")
+        if self.n_batches % self.cvae.update_every:
+            raise ValueError(
+                f"agent.n_batches ({self.n_batches}) must be a multiple of "
+                f"agent.cvae.update_every ({self.cvae.update_every})"
+            )
         if self.cvae.batch_size is not None and self.cvae.batch_size > self.batch_size:
             raise ValueError(
                 f"agent.cvae.batch_size ({self.cvae.batch_size}) exceeds agent.batch_size "

@@ -15,12 +15,14 @@ the moment-matched KL term with 8 CVAE samples (the CVAE study's setting); `kl_m
 Monte-Carlo KL with 8 samples of pi~ and the IWAE estimate (K = 8) of log p(a | s, g);
 `kl_quarter` the moment KL with the CVAE trained and the KL estimated on a quarter of each
 batch; `kl_quarter_narrow` that with the CVAE's two hidden layers as wide as the agent's;
-`kl_quarter_narrow_4` that with the moment KL of 4 CVAE samples instead of 8.
+`kl_quarter_narrow_4` that with the moment KL of 4 CVAE samples instead of 8;
+`kl_quarter_narrow_4_every_2` that with the CVAE trained on every second SGD step.
 Every learner's cycles are timed in turn (vanilla's first), and its step time and FLOPs are
 given as ratios to vanilla's of the same process.
 """
 
 import dataclasses
+import functools
 import statistics
 import time
 from typing import Literal
@@ -58,6 +60,7 @@ class LearnerThroughputConfig:
             "kl_quarter",
             "kl_quarter_narrow",
             "kl_quarter_narrow_4",
+            "kl_quarter_narrow_4_every_2",
         ],
         ...,
     ] = ("vanilla",)
@@ -82,6 +85,7 @@ VARIANTS = {
     "kl_quarter": dict(enabled=True, kl_weight=0.05, kl_samples=8),
     "kl_quarter_narrow": dict(enabled=True, kl_weight=0.05, kl_samples=8),
     "kl_quarter_narrow_4": dict(enabled=True, kl_weight=0.05, kl_samples=4),
+    "kl_quarter_narrow_4_every_2": dict(enabled=True, kl_weight=0.05, kl_samples=4, update_every=2),
 }
 
 
@@ -148,9 +152,12 @@ class Prepared:
         self.replay = self.agent.add(replay_lib.init_replay(1000, 50, 25, 3, 4), episodes)
         self.state = self.agent.update_normalizer(state, episodes)
         batch = _transitions(self.agent, self.replay, batch_size)
-        compiled = jax.jit(self.agent.learner.sgd_step).lower(self.state, batch).compile()
-        flops = compiled.cost_analysis()
-        flops = flops[0]["flops"] if isinstance(flops, list) else flops["flops"]
+        sgd_step = self.agent.learner.sgd_step
+        flops = _flops(sgd_step, self.state, batch)
+        every = cvae.update_every if cvae.enabled else 1
+        if every > 1:  # one step in `every` trains the CVAE: the mean over them
+            plain = _flops(functools.partial(sgd_step, train_cvae=False), self.state, batch)
+            flops = (flops + (every - 1) * plain) / every
         self.row = {"variant": variant, "batch_size": batch_size, "flops_per_step": float(flops)}
         self.times: list[float] = []
         self.sample_times: list[float] = []
@@ -187,6 +194,12 @@ class Prepared:
             "sgd_steps_per_second": self.config.n_batches / cycle,
             "her_sampling_share": statistics.median(self.sample_times) / cycle,
         }
+
+
+def _flops(function, *args) -> float:
+    """FLOPs of `function(*args)` compiled, from XLA's cost analysis."""
+    cost = jax.jit(function).lower(*args).compile().cost_analysis()
+    return float((cost[0] if isinstance(cost, list) else cost)["flops"])
 
 
 def _transitions(agent, replay, batch_size, key=None):

@@ -20,6 +20,9 @@ class CVAEConfig:
     """Rows of each SGD batch that the CVAE trains on and the KL term is estimated on (the
     first rows of the random HER batch, so a random subset); None: the whole batch. Cuts the
     CVAE's share of the learner's FLOPs in proportion."""
+    update_every: int = 1
+    """The CVAE trains on one SGD step in this many (the others use it as it stands): cuts the
+    CVAE's share of the learner's cost in proportion; `agent.n_batches` must be a multiple."""
     beta: float = 1.0
     """Weight of KL(q(z | a, s, g) || p(z | s, g)) in the ELBO."""
     objective: Literal["elbo", "iwae"] = "elbo"
@@ -129,6 +132,10 @@ class CVAEConfig:
         ):
             raise ValueError(
                 f"agent.cvae.batch_size must be a positive integer, got {self.batch_size}"
+            )
+        if not (int(self.update_every) == self.update_every and self.update_every >= 1):
+            raise ValueError(
+                f"agent.cvae.update_every must be a positive integer, got {self.update_every}"
             )
         if self.latent_dim is not None and self.latent_dim < 1:
             raise ValueError(f"agent.cvae.latent_dim must be positive, got {self.latent_dim}")

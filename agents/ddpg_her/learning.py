@@ -210,8 +210,11 @@ def actor_loss(
     return loss, (q_policy / action.shape[0], kl, kept, saturated)
 
 
-def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None):
-    """One SGD step of the critic, the actor and (if any) the CVAE on one HER batch.
+def sgd_step(
+    parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None, train_cvae=True
+):
+    """One SGD step of the critic, the actor and (if any, and `train_cvae`) the CVAE on one HER
+    batch.
 
     Returns:
         `(state, metrics)`.
@@ -254,7 +257,7 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
     )
     metrics = training.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
     state, guidance_metrics = training.guidance_step(
-        parts, state, guided, batch, cvae_weights, cvae_key, kl, kept
+        parts, state, guided, batch, cvae_weights, cvae_key, kl, kept, train_cvae
     )
     metrics.update(guidance_metrics)
     return state, metrics

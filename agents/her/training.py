@@ -2,10 +2,10 @@
 update, the CVAE's fields of a fresh state, the CVAE's step and the KL's weight, the logged
 metrics.
 
-A learner's `sgd_step(parts, state, batch, cvae_weights)` and `target_update(parts, state)`
-plug into `train_cycle`; `parts` is the learner's fixed parts (`config`, `goal_spec`, `cvae`,
-`discount`, `use_kl`) and `state` its TrainingState (`key`, `steps`, the normaliser
-statistics, `cvae_state`, `kl_log_alpha`, `cvae_stats`).
+A learner's `sgd_step(parts, state, batch, cvae_weights, train_cvae)` and
+`target_update(parts, state)` plug into `train_cycle`; `parts` is the learner's fixed parts
+(`config`, `goal_spec`, `cvae`, `discount`, `use_kl`) and `state` its TrainingState (`key`,
+`steps`, the normaliser statistics, `cvae_state`, `kl_log_alpha`, `cvae_stats`).
 """
 
 from typing import NamedTuple
@@ -123,11 +123,11 @@ def guidance_inputs(parts, state, inputs, batch, key, q_filter_values, kl_sample
     return Guidance(rows, condition, alpha, q_filter, samples)
 
 
-def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept):
+def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept, train_cvae=True):
     """After the actor's and critic's step: one CVAE step on its rows (with their data
-    weights) and alpha's tuning. Returns `(state, metrics)`."""
+    weights; none where not `train_cvae`) and alpha's tuning. Returns `(state, metrics)`."""
     metrics = {}
-    if parts.cvae is not None:
+    if parts.cvae is not None and train_cvae:
         rows = guided.rows
         weights = jnp.ones_like(batch.reward[rows]) if weights is None else weights
         cvae_state, metrics = parts.cvae.train_step(
@@ -145,14 +145,17 @@ def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept)
 
 def train_cycle(parts, sgd_step, target_update, state, replay):
     """`n_batches` x (HER sample from the replay + CVAE data weights + `sgd_step`) in a
-    `lax.scan`, then one `target_update`: the training cycle of every learner.
+    `lax.scan` (the CVAE trained on one step in `cvae.update_every`), then one
+    `target_update`: the training cycle of every learner.
 
     Returns:
         `(state, metrics averaged over the cycle)`.
     """
     config, goal_spec = parts.config, parts.goal_spec
 
-    def body(carry, _):
+    every = config.cvae.update_every if parts.cvae is not None else 1
+
+    def one_step(carry, train_cvae):
         key, sample_key = jax.random.split(carry.key)
         batch = sampling.sample_transitions(
             sample_key,
@@ -163,7 +166,7 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
             goal_spec.reward_fn,
         )
         weights = None
-        if parts.cvae is not None:
+        if parts.cvae is not None and train_cvae:
             # Only the CVAE's rows (the first `cvae.batch_size`) are weighed: the rest of the
             # batch trains the actor and critic alone.
             rows = slice(None, config.cvae.batch_size)
@@ -177,7 +180,20 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
                 goal_spec.reward_fn,
                 parts.discount,
             )
-        return sgd_step(parts, carry._replace(key=key), batch, weights)
+        return sgd_step(parts, carry._replace(key=key), batch, weights, train_cvae)
 
-    state, metrics = jax.lax.scan(body, state, None, length=config.n_batches)
+    def body(carry, _):
+        # `every` SGD steps, the last of them also the CVAE's (`cvae.update_every`; unrolled,
+        # so that no step branches): the actor's and critic's metrics are the group's mean,
+        # the CVAE's its one step's.
+        steps = []
+        for index in range(every):
+            carry, metrics = one_step(carry, index == every - 1)
+            steps.append(metrics)
+        last = steps[-1]
+        shared = [key for key in last if all(key in m for m in steps)]
+        merged = {key: jnp.mean(jnp.stack([m[key] for m in steps]), axis=0) for key in shared}
+        return carry, {**last, **merged}
+
+    state, metrics = jax.lax.scan(body, state, None, length=config.n_batches // every)
     return target_update(parts, state), jax.tree.map(jnp.mean, metrics)

@@ -218,8 +218,11 @@ def temperature_step(parts: Parts, state: TrainingState, log_prob):
     )
 
 
-def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None):
-    """One SGD step of the twin critics, the actor, the temperature and (if any) the CVAE on
+def sgd_step(
+    parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None, train_cvae=True
+):
+    """One SGD step of the twin critics, the actor, the temperature and (if any, and
+    `train_cvae`) the CVAE on
     one HER batch; every loss from the same pre-update parameters (as the DDPG learner).
 
     Returns:
@@ -273,7 +276,7 @@ def sgd_step(parts: Parts, state: TrainingState, batch: Transitions, cvae_weight
     metrics = training.step_metrics(critic_loss, loss_actor, q, q_policy, target, saturated, batch)
     metrics["sac/temperature"], metrics["sac/entropy"] = temperature, -log_prob
     state, guidance_metrics = training.guidance_step(
-        parts, state, guided, batch, cvae_weights, cvae_key, kl, kept
+        parts, state, guided, batch, cvae_weights, cvae_key, kl, kept, train_cvae
     )
     metrics.update(guidance_metrics)
     return state, metrics

@@ -184,6 +184,10 @@ def test_bad_cvae_configs():
 
     with pytest.raises(ValueError, match="exceeds agent.batch_size"):
         AgentConfig(batch_size=32, cvae=CVAEConfig(enabled=True, batch_size=64)).validate()
+    with pytest.raises(ValueError, match="update_every must be a positive integer"):
+        CVAEConfig(enabled=True, update_every=0).validate()
+    with pytest.raises(ValueError, match="n_batches \\(40\\) must be a multiple"):
+        AgentConfig(n_batches=40, cvae=CVAEConfig(enabled=True, update_every=3)).validate()
 
 
 GUIDED = {
@@ -198,8 +202,11 @@ GUIDED = {
     "iwae_dense_weights": dict(
         enabled=True, objective="iwae", iwae_samples=2, data="all_weighted", time_decay=0.1
     ),
-    # The CVAE on a quarter of the rows: only those rows are weighed and trained on.
-    "kl_quarter_rows": dict(enabled=True, kl_weight=0.1, batch_size=8, data="all_weighted"),
+    # The CVAE on a quarter of the rows (only those rows are weighed and trained on), and on
+    # every second SGD step.
+    "kl_quarter_rows": dict(
+        enabled=True, kl_weight=0.1, batch_size=8, data="all_weighted", update_every=2
+    ),
 }
 
 

@@ -386,22 +386,37 @@ def test_the_step_draws_its_cvae_samples_once_and_computes_the_same_loss():
     np.testing.assert_allclose(kl_once, kl_here, rtol=1e-6)
 
 
-def test_the_cvae_weighs_and_trains_on_its_own_rows_only():
+@pytest.mark.parametrize("update_every", [1, 2])
+def test_the_cvae_weighs_and_trains_on_its_own_rows_and_steps_only(update_every):
     """With `cvae.batch_size` set, the cycle weighs only the CVAE's rows (the first of the
-    random HER batch) and trains on them with the weights the whole batch's would give them."""
+    random HER batch) and trains on them with the weights the whole batch's would give them;
+    with `update_every` 2 it trains on the cycle's second step only and reports that step's
+    metrics."""
     from agents.cvae import data as cvae_data
     from agents.cvae.config import CVAEConfig
     from agents.her import sampling
 
-    cvae = CVAEConfig(enabled=True, hidden_sizes=(8,), kl_weight=0.5, kl_samples=4, batch_size=8)
-    config = dataclasses.replace(TINY, cvae=cvae, n_batches=1)
+    cvae = CVAEConfig(
+        enabled=True,
+        hidden_sizes=(8,),
+        kl_weight=0.5,
+        kl_samples=4,
+        batch_size=8,
+        update_every=update_every,
+    )
+    config = dataclasses.replace(TINY, cvae=cvae, n_batches=update_every)
     learner = make_learner(config, SPEC)
     episodes = _episodes(np.random.default_rng(4))
     replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
     state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
-    _, metrics = jax.jit(learner.train_cycle)(state, replay)
-    # The cycle's one batch, drawn as the cycle draws it, and the weights of all its rows.
-    _, sample_key = jax.random.split(state.key)
+    after, metrics = jax.jit(learner.train_cycle)(state, replay)
+    assert int(after.cvae_state.steps) == int(state.cvae_state.steps) + 1
+    # The batch the CVAE trained on, drawn as the cycle draws its steps' batches (each step
+    # splits a sampling key off the state's, and the step three keys off the rest).
+    key = state.key
+    for _ in range(update_every):
+        key, sample_key = jax.random.split(key)
+        key = jax.random.split(key, 3)[0]
     batch = sampling.sample_transitions(
         sample_key, replay, 32, config.replay_strategy, config.future_p, REWARD_FN
     )

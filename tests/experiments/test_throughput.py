@@ -46,6 +46,14 @@ def test_learner_flops_count_the_cvae_and_shrink_with_its_batch():
         flops["kl", None] - flops["vanilla", None]
     )
     assert 0.15 < share < 0.35
+    # Fewer KL samples cost less; the CVAE trained on one step in two, less again: its
+    # training step is about half of what the CVAE adds, so every second step saves a
+    # quarter or more of it.
+    cheap = {v: flops_of(v, None) for v in ("kl_quarter_narrow_4", "kl_quarter_narrow_4_every_2")}
+    assert cheap["kl_quarter_narrow_4_every_2"] < cheap["kl_quarter_narrow_4"]
+    added = cheap["kl_quarter_narrow_4"] - flops["vanilla", None]
+    saved = cheap["kl_quarter_narrow_4"] - cheap["kl_quarter_narrow_4_every_2"]
+    assert 0.2 < saved / added < 0.5
 
 
 def test_the_q_filter_rates_the_kls_own_samples_at_little_cost():

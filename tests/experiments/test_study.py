@@ -540,18 +540,22 @@ def test_the_cube_to_egg_study_declares_a_prior_that_sees_named_parts_and_its_di
         assert not any(e.required for e in files.values())
 
 
-def test_the_cheap_guided_step_differs_from_c_only_in_its_rows_width_and_samples():
+def test_the_cheap_guided_step_differs_from_c_only_in_its_rows_width_samples_and_steps():
     from experiments import studies
 
     cost = studies.get("guidance_cost_fetch_pick_and_place")
     goal = studies.get("goal_transfer_fetch_pick_and_place")
-    cheap, full = cost.cell("cvae_cheap/0_far_left"), goal.cell("cvae/0_far_left")
-    cvae = cheap.config.agent.cvae
-    assert (cvae.batch_size, cvae.hidden_sizes, cvae.kl_samples) == (256, (128, 128), 4)
-    same = dataclasses.replace(cvae, batch_size=None, hidden_sizes=(256, 256), kl_samples=8)
+    full = goal.cell("cvae/0_far_left")
+    cvae = cost.cell("cvae_cheap/0_far_left").config.agent.cvae
+    cheap = (cvae.batch_size, cvae.hidden_sizes, cvae.kl_samples, cvae.update_every)
+    assert cheap == (256, (128, 128), 4, 2)
+    same = dataclasses.replace(
+        cvae, batch_size=None, hidden_sizes=(256, 256), kl_samples=8, update_every=1
+    )
     assert same == full.config.agent.cvae and cvae.kl_min_std == 0.2
-    assert dataclasses.replace(cheap.config, agent=full.config.agent) == full.config
-    assert cheap.stratum == full.stratum and not cheap.needs
+    cell = cost.cell("cvae_cheap/0_far_left")
+    assert dataclasses.replace(cell.config, agent=full.config.agent) == full.config
+    assert cell.stratum == full.stratum and not cell.needs
     # (c) and scratch are read from the goal-transfer study, never trained here.
     for name in ("cvae/0_far_left", "scratch/0_far_left"):
         assert cost.cell(name).study == goal.name

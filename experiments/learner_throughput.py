@@ -16,7 +16,9 @@ Monte-Carlo KL with 8 samples of pi~ and the IWAE estimate (K = 8) of log p(a | 
 `kl_quarter` the moment KL with the CVAE trained and the KL estimated on a quarter of each
 batch; `kl_quarter_narrow` that with the CVAE's two hidden layers as wide as the agent's;
 `kl_quarter_narrow_4` that with the moment KL of 4 CVAE samples instead of 8;
-`kl_quarter_narrow_4_every_2` that with the CVAE trained on every second SGD step.
+`kl_quarter_narrow_4_every_2` that with the CVAE trained on every second SGD step;
+`kl_quarter_narrow_4_every_2_kept` that with the CVAE's rows the kept ones of the whole batch
+(`--agent.cvae.train-rows kept`: the data filter runs on every row).
 Every learner's cycles are timed in turn (vanilla's first), and its step time and FLOPs are
 given as ratios to vanilla's of the same process.
 """
@@ -61,6 +63,7 @@ class LearnerThroughputConfig:
             "kl_quarter_narrow",
             "kl_quarter_narrow_4",
             "kl_quarter_narrow_4_every_2",
+            "kl_quarter_narrow_4_every_2_kept",
         ],
         ...,
     ] = ("vanilla",)
@@ -86,6 +89,9 @@ VARIANTS = {
     "kl_quarter_narrow": dict(enabled=True, kl_weight=0.05, kl_samples=8),
     "kl_quarter_narrow_4": dict(enabled=True, kl_weight=0.05, kl_samples=4),
     "kl_quarter_narrow_4_every_2": dict(enabled=True, kl_weight=0.05, kl_samples=4, update_every=2),
+    "kl_quarter_narrow_4_every_2_kept": dict(
+        enabled=True, kl_weight=0.05, kl_samples=4, update_every=2, train_rows="kept"
+    ),
 }
 
 

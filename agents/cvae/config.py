@@ -20,6 +20,12 @@ class CVAEConfig:
     """Rows of each SGD batch that the CVAE trains on and the KL term is estimated on (the
     first rows of the random HER batch, so a random subset); None: the whole batch. Cuts the
     CVAE's share of the learner's FLOPs in proportion."""
+    train_rows: Literal["first", "kept"] = "first"
+    """Which `batch_size` rows the CVAE trains on: the first (the rows of the KL, a random
+    subset); or `kept`, those the data filter keeps, chosen from the whole batch in random
+    order (the rest of the rows where fewer are kept), so that a CVAE on a quarter of the rows
+    sees the kept actions of all of them. The data filter then runs on every row; the KL's
+    rows stay the first."""
     update_every: int = 1
     """The CVAE trains on one SGD step in this many (the others use it as it stands): cuts the
     CVAE's share of the learner's cost in proportion; `agent.n_batches` must be a multiple."""
@@ -132,6 +138,10 @@ class CVAEConfig:
         ):
             raise ValueError(
                 f"agent.cvae.batch_size must be a positive integer, got {self.batch_size}"
+            )
+        if self.train_rows not in ("first", "kept"):
+            raise ValueError(
+                f"agent.cvae.train_rows must be 'first' or 'kept', got {self.train_rows!r}"
             )
         if not (int(self.update_every) == self.update_every and self.update_every >= 1):
             raise ValueError(

@@ -211,10 +211,15 @@ def actor_loss(
 
 
 def sgd_step(
-    parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None, train_cvae=True
+    parts: Parts,
+    state: TrainingState,
+    batch: Transitions,
+    cvae_weights=None,
+    train_cvae=True,
+    cvae_rows=None,
 ):
     """One SGD step of the critic, the actor and (if any, and `train_cvae`) the CVAE on one HER
-    batch.
+    batch (the CVAE on `cvae_rows`, indices, where given; `cvae_weights` are theirs).
 
     Returns:
         `(state, metrics)`.
@@ -232,9 +237,14 @@ def sgd_step(
         return her_losses.critic_loss(q, target), q
 
     guided = training.guidance_inputs(
-        parts, state, inputs, batch, kl_key, q_filter_values, kl_samples
+        parts, state, inputs, batch, kl_key, q_filter_values, kl_samples, cvae_rows
     )
-    rows, condition, alpha, q_filter, samples = guided
+    condition, alpha, q_filter, samples = (
+        guided.condition,
+        guided.alpha,
+        guided.q_filter,
+        guided.samples,
+    )
 
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
         state.critic_params

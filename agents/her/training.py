@@ -2,7 +2,7 @@
 update, the CVAE's fields of a fresh state, the CVAE's step and the KL's weight, the logged
 metrics.
 
-A learner's `sgd_step(parts, state, batch, cvae_weights, train_cvae)` and
+A learner's `sgd_step(parts, state, batch, cvae_weights, train_cvae, cvae_rows)` and
 `target_update(parts, state)` plug into `train_cycle`; `parts` is the learner's fixed parts
 (`config`, `goal_spec`, `cvae`, `discount`, `use_kl`) and `state` its TrainingState (`key`,
 `steps`, the normaliser statistics, `cvae_state`, `kl_log_alpha`, `cvae_stats`).
@@ -83,18 +83,23 @@ def step_metrics(critic_loss, actor_loss, q, q_policy, target, saturated, batch)
 
 
 class Guidance(NamedTuple):
-    """What one SGD step's CVAE and KL term work on: the CVAE's rows of the batch (the first
-    `cvae.batch_size`, a random subset; all by default), their condition, alpha, what the
-    learner's Q-filter needs (or None), and the CVAE samples of its KL (or None)."""
+    """What one SGD step's CVAE and KL term work on: the KL's rows of the batch (the first
+    `cvae.batch_size`, a random subset; all by default) and their condition, alpha, what the
+    learner's Q-filter needs (or None), the CVAE samples of its KL (or None), and the rows the
+    CVAE trains on with their condition (the KL's unless `cvae.train_rows` is `kept`)."""
 
     rows: slice
     condition: jax.Array
     alpha: jax.Array
     q_filter: object
     samples: jax.Array | None = None
+    train_rows: object = None
+    train_condition: jax.Array | None = None
 
 
-def guidance_inputs(parts, state, inputs, batch, key, q_filter_values, kl_samples=None) -> Guidance:
+def guidance_inputs(
+    parts, state, inputs, batch, key, q_filter_values, kl_samples=None, train_rows=None
+) -> Guidance:
     """The `Guidance` of one SGD step.
 
     Args:
@@ -104,14 +109,24 @@ def guidance_inputs(parts, state, inputs, batch, key, q_filter_values, kl_sample
         kl_samples: `(parts, state, condition, key) -> [M, B', A]`: where the learner's KL is
             estimated from CVAE samples (DDPG's moment form), they are drawn once here, with
             `key`, and the Q-filter rates their mean: one set of CVAE samples a step.
+        train_rows: the indices [B'] of the rows the CVAE trains on (`train_cycle`'s choice
+            under `cvae.train_rows kept`); None: the KL's rows.
     """
     cvae_config = parts.config.cvae
+
+    def condition_of(rows):
+        return jax.lax.stop_gradient(
+            inputs[rows]
+            if state.cvae_stats is None and not cvae_config.condition_on
+            else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
+        )
+
     rows = slice(None, cvae_config.batch_size)
-    condition = jax.lax.stop_gradient(
-        inputs[rows]
-        if state.cvae_stats is None and not cvae_config.condition_on
-        else cvae_condition(parts, state, batch.observation[rows], batch.goal[rows])
-    )
+    condition = condition_of(rows)
+    if train_rows is None:
+        train_rows, train_condition = rows, condition
+    else:
+        train_condition = condition_of(train_rows)
     alpha = guidance.kl_weight(parts.config, state) if parts.use_kl else 0.0
     samples = kl_samples(parts, state, condition, key) if parts.use_kl and kl_samples else None
     q_filter = None
@@ -120,7 +135,7 @@ def guidance_inputs(parts, state, inputs, batch, key, q_filter_values, kl_sample
         q_filter = q_filter_values(
             parts, state, inputs[rows], condition, jax.random.fold_in(key, 1), samples
         )
-    return Guidance(rows, condition, alpha, q_filter, samples)
+    return Guidance(rows, condition, alpha, q_filter, samples, train_rows, train_condition)
 
 
 def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept, train_cvae=True):
@@ -128,10 +143,10 @@ def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept,
     weights; none where not `train_cvae`) and alpha's tuning. Returns `(state, metrics)`."""
     metrics = {}
     if parts.cvae is not None and train_cvae:
-        rows = guided.rows
+        rows = guided.train_rows
         weights = jnp.ones_like(batch.reward[rows]) if weights is None else weights
         cvae_state, metrics = parts.cvae.train_step(
-            state.cvae_state, guided.condition, batch.action[rows], weights, key
+            state.cvae_state, guided.train_condition, batch.action[rows], weights, key
         )
         state = state._replace(cvae_state=cvae_state)
         metrics.update(cvae_data.kept_fractions(weights, batch.relabelled[rows]))
@@ -165,11 +180,13 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
             config.future_p,
             goal_spec.reward_fn,
         )
-        weights = None
+        weights, train_rows = None, None
         if parts.cvae is not None and train_cvae:
-            # Only the CVAE's rows (the first `cvae.batch_size`) are weighed: the rest of the
-            # batch trains the actor and critic alone.
-            rows = slice(None, config.cvae.batch_size)
+            # Only the CVAE's rows (the first `cvae.batch_size`) are weighed, the rest of the
+            # batch trains the actor and critic alone; or, under `train_rows kept`, every row
+            # is, and the CVAE trains on the kept ones (in random order, then the others).
+            choose = config.cvae.train_rows == "kept" and config.cvae.batch_size is not None
+            rows = slice(None, None if choose else config.cvae.batch_size)
             weights = cvae_data.transition_weights(
                 config.cvae,
                 replay.episodes,
@@ -180,7 +197,12 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
                 goal_spec.reward_fn,
                 parts.discount,
             )
-        return sgd_step(parts, carry._replace(key=key), batch, weights, train_cvae)
+            if choose:
+                order = jax.random.uniform(jax.random.fold_in(sample_key, 1), weights.shape)
+                score = (weights > 0).astype(jnp.float32) + 0.5 * order
+                _, train_rows = jax.lax.top_k(score, config.cvae.batch_size)
+                weights = weights[train_rows]
+        return sgd_step(parts, carry._replace(key=key), batch, weights, train_cvae, train_rows)
 
     def body(carry, _):
         # `every` SGD steps, the last of them also the CVAE's (`cvae.update_every`; unrolled,

@@ -219,7 +219,12 @@ def temperature_step(parts: Parts, state: TrainingState, log_prob):
 
 
 def sgd_step(
-    parts: Parts, state: TrainingState, batch: Transitions, cvae_weights=None, train_cvae=True
+    parts: Parts,
+    state: TrainingState,
+    batch: Transitions,
+    cvae_weights=None,
+    train_cvae=True,
+    cvae_rows=None,
 ):
     """One SGD step of the twin critics, the actor, the temperature and (if any, and
     `train_cvae`) the CVAE on
@@ -241,8 +246,10 @@ def sgd_step(
         q = networks.critic_apply(critic_params, inputs, batch.action)
         return losses.critic_loss(q, target), q
 
-    guided = training.guidance_inputs(parts, state, inputs, batch, kl_key, q_filter_values)
-    rows, condition, alpha, q_filter, _ = guided
+    guided = training.guidance_inputs(
+        parts, state, inputs, batch, kl_key, q_filter_values, train_rows=cvae_rows
+    )
+    condition, alpha, q_filter = guided.condition, guided.alpha, guided.q_filter
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(
         state.critic_params
     )

@@ -1,12 +1,15 @@
 """Guidance at a fraction of its cost on pick-and-place: the goal-transfer study's (c) on its
 first setting (a fresh CVAE guiding the learner on the far-left quarter, nothing carried), with
 the CVAE trained and the KL estimated on a quarter of each batch (256 of 1,024 rows), the CVAE as
-narrow as the agent (128 x 2), the KL's moment estimate from 4 samples instead of 8 and the CVAE
-trained on every second SGD step: 1.18 x a vanilla SGD step, against 5.3 x for the step (c)
-takes (`docs/throughput.md`, `python -m experiments.learner_throughput --agent.hidden-sizes 128
-128 128 --batch-sizes 1024 --variants vanilla kl kl_quarter_narrow_4_every_2
---agent.cvae.kl-min-std 0.2`). Does the cheap step keep the steps (c) saves over scratch there?
-(c) and scratch are the goal-transfer study's kept cells."""
+narrow as the agent (128 x 2), the KL's moment estimate from 4 samples instead of 8, the CVAE
+trained on every second SGD step, and its 256 rows the actions the data filter keeps of all
+1,024 (`train_rows kept`; on push a CVAE on a random quarter of the rows saw a quarter of the
+kept actions and the KL's gain was lost, `guidance_cost_fetch_push`): 1.3 x a vanilla
+SGD step, against 5.3 x for the step (c) takes (`docs/throughput.md`, `python -m
+experiments.learner_throughput --agent.hidden-sizes 128 128 128 --batch-sizes 1024 --variants
+vanilla kl kl_quarter_narrow_4_every_2_kept --agent.cvae.kl-min-std 0.2`). Does the cheap step
+keep the steps (c) saves over scratch there? (c) and scratch are the goal-transfer study's kept
+cells."""
 
 import dataclasses
 
@@ -14,7 +17,9 @@ from experiments.studies import Cell
 from experiments.studies._arms import arms_study
 from experiments.studies.goal_transfer_fetch_pick_and_place import STUDY as GOAL
 
-CHEAP = dict(batch_size=256, hidden_sizes=(128, 128), kl_samples=4, update_every=2)
+CHEAP = dict(
+    batch_size=256, hidden_sizes=(128, 128), kl_samples=4, update_every=2, train_rows="kept"
+)
 """What the cheap step changes in the goal-transfer study's guided CVAE."""
 
 
@@ -36,9 +41,9 @@ def _shared(name: str) -> Cell:
 
 STUDY = arms_study(
     name="guidance_cost_fetch_pick_and_place",
-    question="fetch_pick_and_place, far-left quarter: does the guided step at 1.18 x a vanilla "
-    "one (a quarter of the rows, a 128 x 2 CVAE, 4 KL samples, the CVAE every second step) keep "
-    "the steps the full one saves?",
+    question="fetch_pick_and_place, far-left quarter: does the guided step at 1.3 x a "
+    "vanilla one (the KL on a quarter of the rows, a 128 x 2 CVAE trained every second step on "
+    "the batch's kept actions, 4 KL samples) keep the steps the full one saves?",
     arms=(
         _cheap(GOAL.cell("cvae/0_far_left")),
         _shared("cvae/0_far_left"),

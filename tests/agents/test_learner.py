@@ -427,3 +427,68 @@ def test_the_cvae_weighs_and_trains_on_its_own_rows_and_steps_only(update_every)
     # Hindsight goals are met later: the rows differ, so the shares tell the rows apart.
     assert 0 < kept[:8].mean() and kept[:8].mean() != kept.mean()
     assert float(metrics["cvae/data_fraction"]) == pytest.approx(kept[:8].mean())
+
+
+def test_the_cvae_trains_on_the_kept_rows_of_the_whole_batch_under_train_rows_kept():
+    """`train_rows kept` weighs every row of the batch and gives the CVAE's `batch_size` rows
+    to the kept ones first: its data fraction is the batch's kept count over its rows (up to
+    1), not the first rows' share, and the KL's rows stay the first."""
+    from agents.cvae import data as cvae_data
+    from agents.cvae.config import CVAEConfig
+    from agents.her import sampling
+
+    def cycle(train_rows):
+        cvae = CVAEConfig(
+            enabled=True,
+            hidden_sizes=(8,),
+            kl_weight=0.5,
+            kl_samples=4,
+            batch_size=8,
+            train_rows=train_rows,
+        )
+        config = dataclasses.replace(TINY, cvae=cvae, n_batches=1)
+        learner = make_learner(config, SPEC)
+        state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
+        return config, state, *jax.jit(learner.train_cycle)(state, replay)
+
+    episodes = _episodes(np.random.default_rng(4))
+    replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
+    config, state, first_state, first = cycle("first")
+    _, _, kept_state, chosen = cycle("kept")
+    key, sample_key = jax.random.split(state.key)
+    batch = sampling.sample_transitions(
+        sample_key, replay, 32, config.replay_strategy, config.future_p, REWARD_FN
+    )
+    whole = cvae_data.transition_weights(
+        config.cvae,
+        replay.episodes,
+        batch.episode,
+        batch.step,
+        batch.goal,
+        SUCCESS_FN,
+        REWARD_FN,
+        0.98,
+    )
+    kept = int((np.asarray(whole) > 0).sum())
+    assert 0 < kept
+    assert float(first["cvae/data_fraction"]) == pytest.approx((np.asarray(whole)[:8] > 0).mean())
+    assert float(chosen["cvae/data_fraction"]) == pytest.approx(min(kept, 8) / 8)
+    assert float(chosen["cvae/data_fraction"]) > float(first["cvae/data_fraction"])
+    # The same actor-critic step either way (the KL's rows and the CVAE they read are the
+    # same): only the CVAE's own training differs.
+    np.testing.assert_allclose(
+        jax.tree.leaves(kept_state.actor_params)[0],
+        jax.tree.leaves(first_state.actor_params)[0],
+        rtol=1e-5,
+    )
+    assert not np.allclose(
+        jax.tree.leaves(kept_state.cvae_state.params)[0],
+        jax.tree.leaves(first_state.cvae_state.params)[0],
+    )
+
+
+def test_train_rows_is_validated():
+    from agents.cvae.config import CVAEConfig
+
+    with pytest.raises(ValueError, match="train_rows"):
+        CVAEConfig(enabled=True, train_rows="best").validate()

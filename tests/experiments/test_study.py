@@ -541,16 +541,29 @@ def test_the_cube_to_egg_study_declares_a_prior_that_sees_named_parts_and_its_di
 
 
 def test_the_cheap_guided_step_differs_from_c_only_in_its_rows_width_samples_and_steps():
+    """The cheap arm is (c) of setting 0 with the CVAE's rows, width, KL samples, update rate
+    and the choice of its rows (the kept ones) changed, and nothing else."""
     from experiments import studies
 
     cost = studies.get("guidance_cost_fetch_pick_and_place")
     goal = studies.get("goal_transfer_fetch_pick_and_place")
     full = goal.cell("cvae/0_far_left")
     cvae = cost.cell("cvae_cheap/0_far_left").config.agent.cvae
-    cheap = (cvae.batch_size, cvae.hidden_sizes, cvae.kl_samples, cvae.update_every)
-    assert cheap == (256, (128, 128), 4, 2)
+    cheap = (
+        cvae.batch_size,
+        cvae.hidden_sizes,
+        cvae.kl_samples,
+        cvae.update_every,
+        cvae.train_rows,
+    )
+    assert cheap == (256, (128, 128), 4, 2, "kept")
     same = dataclasses.replace(
-        cvae, batch_size=None, hidden_sizes=(256, 256), kl_samples=8, update_every=1
+        cvae,
+        batch_size=None,
+        hidden_sizes=(256, 256),
+        kl_samples=8,
+        update_every=1,
+        train_rows="first",
     )
     assert same == full.config.agent.cvae and cvae.kl_min_std == 0.2
     cell = cost.cell("cvae_cheap/0_far_left")

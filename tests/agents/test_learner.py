@@ -386,80 +386,38 @@ def test_the_step_draws_its_cvae_samples_once_and_computes_the_same_loss():
     np.testing.assert_allclose(kl_once, kl_here, rtol=1e-6)
 
 
-@pytest.mark.parametrize("update_every", [1, 2])
-def test_the_cvae_weighs_and_trains_on_its_own_rows_and_steps_only(update_every):
-    """With `cvae.batch_size` set, the cycle weighs only the CVAE's rows (the first of the
-    random HER batch) and trains on them with the weights the whole batch's would give them;
-    with `update_every` 2 it trains on the cycle's second step only and reports that step's
-    metrics."""
-    from agents.cvae import data as cvae_data
+def _guided_cycle(**cvae_changes):
+    """One jitted cycle of a tiny learner guided by an 8-row CVAE over a fixed replay.
+
+    Returns `(config, state, replay, state after, metrics)`."""
     from agents.cvae.config import CVAEConfig
-    from agents.her import sampling
 
     cvae = CVAEConfig(
-        enabled=True,
-        hidden_sizes=(8,),
-        kl_weight=0.5,
-        kl_samples=4,
-        batch_size=8,
-        update_every=update_every,
+        enabled=True, hidden_sizes=(8,), kl_weight=0.5, kl_samples=4, batch_size=8, **cvae_changes
     )
-    config = dataclasses.replace(TINY, cvae=cvae, n_batches=update_every)
+    config = dataclasses.replace(TINY, cvae=cvae, n_batches=cvae.update_every)
     learner = make_learner(config, SPEC)
     episodes = _episodes(np.random.default_rng(4))
     replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
     state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
-    after, metrics = jax.jit(learner.train_cycle)(state, replay)
-    assert int(after.cvae_state.steps) == int(state.cvae_state.steps) + 1
-    # The batch the CVAE trained on, drawn as the cycle draws its steps' batches (each step
-    # splits a sampling key off the state's, and the step three keys off the rest).
+    return config, state, replay, *jax.jit(learner.train_cycle)(state, replay)
+
+
+def _kept_rows_of_step(config, state, replay, step):
+    """Whether the data filter keeps each row of the cycle's batch of SGD step `step` (1 on),
+    drawn as the cycle draws it (each step splits a sampling key off the state's, and the step
+    three keys off the rest)."""
+    from agents.cvae import data as cvae_data
+    from agents.her import sampling
+
     key = state.key
-    for _ in range(update_every):
+    for _ in range(step):
         key, sample_key = jax.random.split(key)
         key = jax.random.split(key, 3)[0]
     batch = sampling.sample_transitions(
         sample_key, replay, 32, config.replay_strategy, config.future_p, REWARD_FN
     )
-    whole = cvae_data.transition_weights(
-        cvae, replay.episodes, batch.episode, batch.step, batch.goal, SUCCESS_FN, REWARD_FN, 0.98
-    )
-    kept = np.asarray(whole) > 0
-    # Hindsight goals are met later: the rows differ, so the shares tell the rows apart.
-    assert 0 < kept[:8].mean() and kept[:8].mean() != kept.mean()
-    assert float(metrics["cvae/data_fraction"]) == pytest.approx(kept[:8].mean())
-
-
-def test_the_cvae_trains_on_the_kept_rows_of_the_whole_batch_under_train_rows_kept():
-    """`train_rows kept` weighs every row of the batch and gives the CVAE's `batch_size` rows
-    to the kept ones first: its data fraction is the batch's kept count over its rows (up to
-    1), not the first rows' share, and the KL's rows stay the first."""
-    from agents.cvae import data as cvae_data
-    from agents.cvae.config import CVAEConfig
-    from agents.her import sampling
-
-    def cycle(train_rows):
-        cvae = CVAEConfig(
-            enabled=True,
-            hidden_sizes=(8,),
-            kl_weight=0.5,
-            kl_samples=4,
-            batch_size=8,
-            train_rows=train_rows,
-        )
-        config = dataclasses.replace(TINY, cvae=cvae, n_batches=1)
-        learner = make_learner(config, SPEC)
-        state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
-        return config, state, *jax.jit(learner.train_cycle)(state, replay)
-
-    episodes = _episodes(np.random.default_rng(4))
-    replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
-    config, state, first_state, first = cycle("first")
-    _, _, kept_state, chosen = cycle("kept")
-    key, sample_key = jax.random.split(state.key)
-    batch = sampling.sample_transitions(
-        sample_key, replay, 32, config.replay_strategy, config.future_p, REWARD_FN
-    )
-    whole = cvae_data.transition_weights(
+    weights = cvae_data.transition_weights(
         config.cvae,
         replay.episodes,
         batch.episode,
@@ -469,9 +427,33 @@ def test_the_cvae_trains_on_the_kept_rows_of_the_whole_batch_under_train_rows_ke
         REWARD_FN,
         0.98,
     )
-    kept = int((np.asarray(whole) > 0).sum())
+    return np.asarray(weights) > 0
+
+
+@pytest.mark.parametrize("update_every", [1, 2])
+def test_the_cvae_weighs_and_trains_on_its_own_rows_and_steps_only(update_every):
+    """With `cvae.batch_size` set, the cycle weighs only the CVAE's rows (the first of the
+    random HER batch) and trains on them with the weights the whole batch's would give them;
+    with `update_every` 2 it trains on the cycle's second step only and reports that step's
+    metrics."""
+    config, state, replay, after, metrics = _guided_cycle(update_every=update_every)
+    assert int(after.cvae_state.steps) == int(state.cvae_state.steps) + 1
+    kept = _kept_rows_of_step(config, state, replay, update_every)
+    # Hindsight goals are met later: the rows differ, so the shares tell the rows apart.
+    assert 0 < kept[:8].mean() and kept[:8].mean() != kept.mean()
+    assert float(metrics["cvae/data_fraction"]) == pytest.approx(kept[:8].mean())
+
+
+def test_the_cvae_trains_on_the_kept_rows_of_the_whole_batch_under_train_rows_kept():
+    """`train_rows kept` weighs every row of the batch and gives the CVAE's `batch_size` rows
+    to the kept ones first: its data fraction is the batch's kept count over its rows (up to
+    1), not the first rows' share, and the KL's rows stay the first."""
+    config, state, replay, first_state, first = _guided_cycle(train_rows="first")
+    *_, kept_state, chosen = _guided_cycle(train_rows="kept")
+    whole = _kept_rows_of_step(config, state, replay, 1)
+    kept = int(whole.sum())
     assert 0 < kept
-    assert float(first["cvae/data_fraction"]) == pytest.approx((np.asarray(whole)[:8] > 0).mean())
+    assert float(first["cvae/data_fraction"]) == pytest.approx(whole[:8].mean())
     assert float(chosen["cvae/data_fraction"]) == pytest.approx(min(kept, 8) / 8)
     assert float(chosen["cvae/data_fraction"]) > float(first["cvae/data_fraction"])
     # The same actor-critic step either way (the KL's rows and the CVAE they read are the

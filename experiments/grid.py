@@ -119,6 +119,10 @@ def run_jobs(jobs: Sequence[Job], options: RayOptions | None = None) -> dict:
     return _run_on_ray(jobs, options)
 
 
+# The local raylet reads it when it starts (Ray's `worker_niceness`, 15 by default).
+WORKER_NICENESS = "RAY_worker_niceness"
+
+
 def _execute(run, *dependencies):
     return run(list(dependencies))
 
@@ -147,6 +151,8 @@ def thread_environment(cpus: int) -> dict:
 def connect(options: RayOptions) -> bool:
     """Starts a local Ray instance or joins `options.ray_address`, unless Ray is already
     initialised in this process. Returns whether it was started here (to shut down after).
+    A local instance's workers run at the driver's priority (`RAY_worker_niceness` 0 unless it
+    is set); a cluster's are as the cluster was started.
 
     Raises:
         ValueError: no Ray installed, a bad or unreachable address, bad CPUs per run.
@@ -161,6 +167,11 @@ def connect(options: RayOptions) -> bool:
         _check_address(options.ray_address)
     if ray.is_initialized():
         return False
+    if options.ray_address is None:
+        # Ray starts a local instance's workers at nice 15, below the driver: beside any other
+        # work on the machine (another run, a test worker) they got a few percent of a core, and
+        # a tiny job's first task took 146 s instead of 12. A grid's runs are its work.
+        os.environ.setdefault(WORKER_NICENESS, "0")
     here = os.getcwd()
     runtime_env = {
         "env_vars": {

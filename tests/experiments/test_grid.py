@@ -93,6 +93,16 @@ def test_the_ready_job_with_the_longest_chain_after_it_goes_first(tmp_path):
     assert start["c1"] >= max(end["c0"], end["x"]) and start["c2"] >= end["c1"]
 
 
+def _niceness(dependencies):
+    return os.nice(0)
+
+
+def test_a_local_instances_workers_run_at_the_drivers_priority():
+    # Ray's default (nice 15) starved them beside any other work: 146 s for a tiny first task.
+    job = grid.Job("nice", _niceness)
+    assert grid.run_jobs([job], grid.RayOptions(ray=True)) == {"nice": os.nice(0)}
+
+
 def _fail(dependencies):
     raise OSError("disk full")
 
@@ -136,7 +146,8 @@ def test_a_worker_killed_mid_run_resumes_on_another_with_every_epoch_once(tmp_pa
         time.sleep(0.2)
     first = _holder(run)
     os.kill(first, signal.SIGKILL)
-    driver.join(timeout=300)
+    driver.join(timeout=600)
+    assert not driver.is_alive(), "the retried run did not finish in 10 minutes"
     assert not errors, errors
     assert _holder(run) != first  # retried in another worker process
     assert [r["epoch"] for r in io.read_metrics(run)] == list(range(6))

@@ -129,9 +129,9 @@ def measure(agent: AgentConfig, batch_size: int, cycles: int, variant: str = "va
     """FLOPs of one SGD step of `agent` (batch `batch_size`, the CVAE settings of `variant`)
     and, with `cycles` > 0, the SGD steps per second of its training cycle and the share of
     the cycle that HER sampling takes."""
-    learner = Prepared(agent, batch_size, variant)
     if cycles < 1:  # the FLOP count only
-        return learner.row
+        return Prepared(agent, batch_size, variant, timed=False).row
+    learner = Prepared(agent, batch_size, variant)
     for _ in range(cycles):
         learner.time_cycle()
     return learner.result()
@@ -142,7 +142,7 @@ class Prepared:
     time: `main` times every learner's cycles in turn, so that the machine's drift falls on
     each alike and their ratios are of the same minutes."""
 
-    def __init__(self, agent: AgentConfig, batch_size: int, variant: str):
+    def __init__(self, agent: AgentConfig, batch_size: int, variant: str, timed: bool = True):
         spec = _fetch_push_spec()
         cvae = variant_cvae(agent, batch_size, variant)
         self.config = config = dataclasses.replace(agent, batch_size=batch_size, cvae=cvae)
@@ -156,7 +156,9 @@ class Prepared:
             jnp.asarray(rng.uniform(-1, 1, (38, 50, 4)), jnp.float32),
         )
         self.replay = self.agent.add(replay_lib.init_replay(1000, 50, 25, 3, 4), episodes)
-        self.state = self.agent.update_normalizer(state, episodes)
+        # The FLOP count reads shapes only: untimed, the normaliser keeps its initial statistics
+        # (its update is a program of its own to compile).
+        self.state = self.agent.update_normalizer(state, episodes) if timed else state
         batch = _transitions(self.agent, self.replay, batch_size)
         sgd_step = self.agent.learner.sgd_step
         flops = _flops(sgd_step, self.state, batch)

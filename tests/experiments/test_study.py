@@ -312,10 +312,7 @@ def _plain(config):
     return to_dict(config)
 
 
-def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(
-    tmp_path, monkeypatch
-):
-    monkeypatch.setattr(study_report, "REPS", 1000)
+def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(tmp_path):
     widths = []
     for seeds in (3, 30):
         synthetic, where = _synthetic(tmp_path / str(seeds), seeds, difference=0.2)
@@ -333,8 +330,7 @@ def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(
     assert study_report.verdict(*row["mean"][1:]) == "no difference"
 
 
-def test_a_report_rebuild_is_byte_identical_and_keeps_the_discussion(tmp_path, monkeypatch):
-    monkeypatch.setattr(study_report, "REPS", 1000)
+def test_a_report_rebuild_is_byte_identical_and_keeps_the_discussion(tmp_path):
     synthetic, where = _synthetic(tmp_path, 3, difference=0.2)
     docs = tmp_path / "docs"
     first = study_report.write(synthetic, where, docs)

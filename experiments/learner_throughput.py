@@ -129,9 +129,9 @@ def measure(agent: AgentConfig, batch_size: int, cycles: int, variant: str = "va
     """FLOPs of one SGD step of `agent` (batch `batch_size`, the CVAE settings of `variant`)
     and, with `cycles` > 0, the SGD steps per second of its training cycle and the share of
     the cycle that HER sampling takes."""
+    learner = Prepared(agent, batch_size, variant, timed=cycles >= 1)
     if cycles < 1:  # the FLOP count only
-        return Prepared(agent, batch_size, variant, timed=False).row
-    learner = Prepared(agent, batch_size, variant)
+        return learner.row
     for _ in range(cycles):
         learner.time_cycle()
     return learner.result()

@@ -64,26 +64,36 @@ class Variant:
         return "both" if self.policy else "cvae"
 
 
-def relative_variants(parts: tuple[str, ...], prior_eps: float = 0.3) -> tuple[Variant, ...]:
+def relative_variants(
+    parts: tuple[str, ...],
+    prior_eps: float = 0.3,
+    also: tuple[tuple[str, object], ...] = (),
+    also_label: str = "",
+) -> tuple[Variant, ...]:
     """(c') `cvae_relative`, the accumulating CVAE seeing only `parts` (goal-relative ones, no
     absolute position); (c'') `cvae_explore`, that CVAE also acting a `prior_eps` share of the
     behaviour steps so that the replay holds its successes; (d') `both_relative` and (d'')
-    `both_explore`, each of those from the best earlier policy, compared with (b)."""
-    relative = (("condition_on", parts),)
+    `both_explore`, each of those from the best earlier policy, compared with (b). `also`:
+    further `CVAEConfig` changes every one of them makes (a cheaper guided step), named in
+    their labels by `also_label`."""
+    relative = (("condition_on", parts), *also)
+    tail = f", {also_label}" if also_label else ""
     guided = (
         Variant(
-            name="cvae_relative", label="(c') accumulating CVAE, goal-relative", changes=relative
+            name="cvae_relative",
+            label=f"(c') accumulating CVAE, goal-relative{tail}",
+            changes=relative,
         ),
         Variant(
             name="cvae_explore",
-            label="(c'') goal-relative CVAE, also an explorer",
+            label=f"(c'') goal-relative CVAE, also an explorer{tail}",
             changes=(*relative, ("prior_eps", prior_eps)),
             compared_with=("cvae_relative",),
         ),
     )
     labels = (
-        "(d') best earlier policy + goal-relative CVAE",
-        "(d'') best earlier policy + goal-relative explorer CVAE",
+        f"(d') best earlier policy + goal-relative CVAE{tail}",
+        f"(d'') best earlier policy + goal-relative explorer CVAE{tail}",
     )
     return guided + tuple(map(_from_policy, guided, labels))
 

@@ -33,15 +33,28 @@ RELATIVE = (
     "gripper_vel",
 )
 
+# The guided step at 1.3 x a vanilla one: the CVAE trained and the KL estimated on 256 of the
+# 1,024 rows (the CVAE's the actions the data filter keeps of the whole batch), the CVAE as
+# narrow as the agent, 4 KL samples, the CVAE trained every second SGD step.
+# `guidance_cost_fetch_pick_and_place` found it keeps (c)'s steps to 0.5 on setting 0 (1.00
+# [0.92, 1.11] x, 3 seeds) at about half of (c)'s learner time.
+CHEAP = (
+    ("batch_size", 256),
+    ("hidden_sizes", (128, 128)),
+    ("kl_samples", 4),
+    ("update_every", 2),
+    ("train_rows", "kept"),
+)
+
 STUDY = goal_transfer_study(
     name="goal_transfer_fetch_pick_and_place",
     task="fetch_pick_and_place",
     settings=("far_left", "far_right", "near_left", "near_right", "raised"),
     schedule=SCHEDULE,
     thresholds=(0.5, 0.9),
-    # (c') and (c''), as on reach; the grid's first aim is settings 0-2 of each
-    # (`--cells cvae_relative/2_near_left cvae_explore/2_near_left` runs those chains).
-    variants=relative_variants(RELATIVE),
+    # (c'), (c''), (d') and (d''), as on reach but on the cheap step; the grid's first aim is
+    # settings 0-2 of each (`--cells cvae_explore/2_near_left` runs that chain).
+    variants=relative_variants(RELATIVE, also=CHEAP, also_label="1.3 x step"),
     question="pick-and-place's five goal settings one after another: does the earlier policy, "
     "an accumulating CVAE, or both make the next setting faster to learn?",
 )

@@ -15,17 +15,13 @@ import dataclasses
 
 from experiments.studies import Cell
 from experiments.studies._arms import arms_study
+from experiments.studies.goal_transfer_fetch_pick_and_place import CHEAP
 from experiments.studies.goal_transfer_fetch_pick_and_place import STUDY as GOAL
-
-CHEAP = dict(
-    batch_size=256, hidden_sizes=(128, 128), kl_samples=4, update_every=2, train_rows="kept"
-)
-"""What the cheap step changes in the goal-transfer study's guided CVAE."""
 
 
 def _cheap(cell: Cell) -> Cell:
     agent = cell.config.agent
-    cvae = dataclasses.replace(agent.cvae, **CHEAP)
+    cvae = dataclasses.replace(agent.cvae, **dict(CHEAP))
     return Cell(
         name=cell.name.replace(cell.condition, "cvae_cheap", 1),
         config=dataclasses.replace(cell.config, agent=dataclasses.replace(agent, cvae=cvae)),

@@ -571,6 +571,30 @@ def test_the_cheap_guided_step_differs_from_c_only_in_its_rows_width_samples_and
     assert {"cvae_cheap vs scratch", "cvae_cheap vs cvae"} <= {c.name for c in cost.comparisons}
 
 
+def test_the_pick_and_place_variants_take_the_cheap_step_seeing_only_relative_parts():
+    """(c'), (c''), (d') and (d'') on pick-and-place are the cheap arm's CVAE with only the
+    goal-relative parts in its condition (and (c'')/(d'') acting a share of the steps), and
+    their labels say so."""
+    from experiments import studies
+    from experiments.studies.goal_transfer_fetch_pick_and_place import RELATIVE
+
+    goal = studies.get("goal_transfer_fetch_pick_and_place")
+    cheap = studies.get("guidance_cost_fetch_pick_and_place").cell("cvae_cheap/0_far_left")
+    for name, prior_eps in (
+        ("cvae_relative", 0.0),
+        ("cvae_explore", 0.3),
+        ("both_relative", 0.0),
+        ("both_explore", 0.3),
+    ):
+        cvae = goal.cell(f"{name}/0_far_left").config.agent.cvae
+        expected = dataclasses.replace(
+            cheap.config.agent.cvae, condition_on=RELATIVE, prior_eps=prior_eps
+        )
+        assert cvae == expected, name
+        assert goal.label(name).endswith("1.3 x step")
+    assert goal.label("cvae") == "(c) accumulating CVAE"
+
+
 def test_pruning_removes_the_hand_offs_nothing_left_reads_and_a_new_reader_retrains(
     finished, tmp_path
 ):

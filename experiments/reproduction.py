@@ -15,7 +15,6 @@ clone).
 import dataclasses
 import json
 import pathlib
-import statistics
 import subprocess
 
 import tyro
@@ -23,6 +22,7 @@ import tyro
 from experiments import cli, studies
 from experiments.studies import Study
 from experiments.study import RESULTS, Where
+from experiments.summarize import spread
 
 METRIC = "eval/success_rate"
 
@@ -42,16 +42,14 @@ def versions(path: pathlib.Path) -> list[tuple[str, str]]:
     kept now or git does not track it."""
     if not path.is_file():
         return []
-    path = path.resolve()
     where = dict(cwd=path.parent, capture_output=True, text=True)
     found = subprocess.run(
         ["git", "log", "--format=%H", "--", path.name], **where, check=False
     ).stdout.split()
-    root = subprocess.run(["git", "rev-parse", "--show-toplevel"], **where, check=True)
-    relative = path.relative_to(pathlib.Path(root.stdout.strip()).resolve()).as_posix()
     texts = []
     for commit in reversed(found):
-        shown = subprocess.run(["git", "show", f"{commit}:{relative}"], **where, check=False)
+        # `commit:./name`: the path relative to the working directory.
+        shown = subprocess.run(["git", "show", f"{commit}:./{path.name}"], **where, check=False)
         if shown.returncode == 0:  # absent at a commit that deleted it
             texts.append((commit, shown.stdout))
     return texts
@@ -115,14 +113,12 @@ def table(found: list[dict]) -> str:
             f"{r['epochs']} | {r['largest_gap']:.2f} | {r['mean_first']:.2f} / "
             f"{r['mean_now']:.2f} | {r['end_first']:.2f} / {r['end_now']:.2f} |"
         )
-    gaps = sorted(r["largest_gap"] for r in found)
-    shifts = sorted(r["mean_now"] - r["mean_first"] for r in found)
+    gaps = spread([r["largest_gap"] for r in found], "{:.2f}".format)
+    shifts = spread([r["mean_now"] - r["mean_first"] for r in found], "{:+.2f}".format)
     lines += [
         "",
-        f"{len(found)} kept runs replaced; the largest gap at an epoch: median "
-        f"{statistics.median(gaps):.2f} [{gaps[0]:.2f}, {gaps[-1]:.2f}]; mean success, now - "
-        f"first kept: median {statistics.median(shifts):+.2f} [{shifts[0]:+.2f}, "
-        f"{shifts[-1]:+.2f}].",
+        f"{len(found)} kept runs replaced; the largest gap at an epoch: median {gaps}; "
+        f"mean success, now - first kept: median {shifts}.",
     ]
     return "\n".join(lines)
 

@@ -35,6 +35,7 @@ ENTRY_POINTS = {
     "experiments.ray_bench": "RayBenchConfig",
     "experiments.baselines.sb3_her": "SB3Config",
     "experiments.prior_likelihood": "PriorLikelihoodConfig",
+    "experiments.reproduction": "ReproductionConfig",
 }
 # A name whose default differs between entry points, and why (`--help` shows each default).
 DEFAULTS_DIFFER = {

@@ -503,7 +503,8 @@ def handoffs_text(study: Study, where) -> str | None:
     )
     within = "within" if total <= HANDOFF_BUDGET_MB else "over"
     return (
-        f"Kept hand-offs (what later cells of a chain start from): {files} files, "
+        f"Kept hand-offs (what later cells of a chain start from): {files} "
+        f"file{'' if files == 1 else 's'}, "
         f"{total:.1f} MB in all, {within} the {HANDOFF_BUDGET_MB:.0f} MB a study may keep: {each}."
     )
 

@@ -13,6 +13,7 @@ follows the interval: one that spans zero is "no difference".
 """
 
 import dataclasses
+import hashlib
 import json
 import pathlib
 import textwrap
@@ -86,29 +87,86 @@ class _SeededGlobalRandom:
         np.random.set_state(self.saved)
 
 
-def interval(differences: np.ndarray, seed: int = 0) -> tuple[float, float, float]:
+class Bootstraps:
+    """The bootstrap estimates a rebuild has already computed, by their inputs: the same scores,
+    seed and resample count give the same numbers, so an entry is reused as it is and a page
+    whose runs did not change is rebuilt in seconds (rliable's probability of improvement runs
+    one Mann-Whitney test per stratum and resample; uncached, a page of 30 comparisons took 7
+    minutes). Kept as JSON beside the study's runs; a missing or unreadable file is an empty
+    cache, and the entries are recomputed."""
+
+    def __init__(self, path: pathlib.Path | None = None):
+        self.path = path
+        self.entries: dict[str, list[float]] = {}
+        self.changed = False
+        if path is None or not path.exists():
+            return
+        try:
+            loaded = json.loads(path.read_text())
+            entries = {
+                str(key): [float(v) for v in value]
+                for key, value in loaded.items()
+                if isinstance(value, list) and len(value) == 3
+            }
+        except (ValueError, TypeError, AttributeError, OSError) as error:
+            print(f"{path}: not a bootstrap cache ({error}); its estimates are computed again")
+            return
+        self.entries = entries
+
+    def get(self, kind: str, arrays: tuple[np.ndarray, ...], seed: int, compute):
+        from importlib.metadata import version
+
+        described = [kind, seed, REPS, version("rliable")]
+        described += [[list(a.shape), np.asarray(a, np.float64).ravel().tolist()] for a in arrays]
+        key = hashlib.sha256(json.dumps(described).encode()).hexdigest()
+        if key not in self.entries:
+            self.entries[key] = [float(v) for v in compute()]
+            self.changed = True
+        return tuple(self.entries[key])
+
+    def save(self) -> None:
+        if self.path is None or not self.changed:
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        io.write_text_atomic(self.path, json.dumps(self.entries, sort_keys=True))
+
+
+def interval(
+    differences: np.ndarray, seed: int = 0, bootstraps: Bootstraps | None = None
+) -> tuple[float, float, float]:
     """IQM of a (seeds, strata) array of paired differences and its stratified bootstrap 95 %
-    confidence interval (rliable)."""
+    confidence interval (rliable), from `bootstraps` where it holds them."""
     from rliable import library, metrics
 
-    with _SeededGlobalRandom(seed):
-        estimates, intervals = library.get_interval_estimates(
-            {"d": differences}, lambda scores: np.array([metrics.aggregate_iqm(scores)]), reps=REPS
-        )
-    return float(estimates["d"][0]), float(intervals["d"][0, 0]), float(intervals["d"][1, 0])
+    def compute():
+        with _SeededGlobalRandom(seed):
+            estimates, intervals = library.get_interval_estimates(
+                {"d": differences},
+                lambda scores: np.array([metrics.aggregate_iqm(scores)]),
+                reps=REPS,
+            )
+        return estimates["d"][0], intervals["d"][0, 0], intervals["d"][1, 0]
+
+    return (bootstraps or Bootstraps()).get("iqm", (differences,), seed, compute)
 
 
-def improvement(x: np.ndarray, y: np.ndarray, seed: int = 0) -> tuple[float, float, float]:
-    """P(X > Y) of two (seeds, strata) score arrays and its stratified bootstrap 95 % interval."""
+def improvement(
+    x: np.ndarray, y: np.ndarray, seed: int = 0, bootstraps: Bootstraps | None = None
+) -> tuple[float, float, float]:
+    """P(X > Y) of two (seeds, strata) score arrays and its stratified bootstrap 95 % interval,
+    from `bootstraps` where it holds them."""
     from rliable import library, metrics
 
-    with _SeededGlobalRandom(seed):
-        estimates, intervals = library.get_interval_estimates(
-            {"p": (x, y)},
-            lambda a, b: np.array([metrics.probability_of_improvement(a, b)]),
-            reps=REPS,
-        )
-    return float(estimates["p"][0]), float(intervals["p"][0, 0]), float(intervals["p"][1, 0])
+    def compute():
+        with _SeededGlobalRandom(seed):
+            estimates, intervals = library.get_interval_estimates(
+                {"p": (x, y)},
+                lambda a, b: np.array([metrics.probability_of_improvement(a, b)]),
+                reps=REPS,
+            )
+        return estimates["p"][0], intervals["p"][0, 0], intervals["p"][1, 0]
+
+    return (bootstraps or Bootstraps()).get("improvement", (x, y), seed, compute)
 
 
 def verdict(low: float, high: float, better: str = "higher", worse: str = "lower") -> str:
@@ -119,7 +177,9 @@ def verdict(low: float, high: float, better: str = "higher", worse: str = "lower
     return "no difference"
 
 
-def compare(study: Study, comparison: Comparison, kept) -> dict | None:
+def compare(
+    study: Study, comparison: Comparison, kept, bootstraps: Bootstraps | None = None
+) -> dict | None:
     """The comparison's paired statistics over the strata where both arms have the same seeds
     (strata with fewer seeds are left out and named); None when no stratum pairs."""
     strata = comparison.strata or study.strata
@@ -161,9 +221,9 @@ def compare(study: Study, comparison: Comparison, kept) -> dict | None:
         "seeds": seeds_all,
         "left_out": left_out,
         "reach": summarize.paired_reach(hits),
-        "final": interval(scores["final"][0] - scores["final"][1]),
-        "mean": interval(scores["mean"][0] - scores["mean"][1]),
-        "improvement": improvement(*scores["mean"]),
+        "final": interval(scores["final"][0] - scores["final"][1], bootstraps=bootstraps),
+        "mean": interval(scores["mean"][0] - scores["mean"][1], bootstraps=bootstraps),
+        "improvement": improvement(*scores["mean"], bootstraps=bootstraps),
     }
 
 
@@ -535,8 +595,9 @@ def sections(study: Study, kept, where, docs: pathlib.Path) -> list[str]:
     return out
 
 
-def render(study: Study, where, docs: pathlib.Path) -> str:
-    """The generated part of the study's report (and its figure, written beside it)."""
+def render(study: Study, where, docs: pathlib.Path, bootstraps: Bootstraps | None = None) -> str:
+    """The generated part of the study's report (and its figure, written beside it); the
+    intervals from `bootstraps` where it holds them."""
     kept = collect(study, where)
     if not kept:
         return "\n".join(
@@ -552,7 +613,9 @@ def render(study: Study, where, docs: pathlib.Path) -> str:
             ]
         )
     image = figure(study, kept, docs / study.name / "curves.png")
-    rows = [row for c in study.comparisons if (row := compare(study, c, kept)) is not None]
+    rows = [
+        row for c in study.comparisons if (row := compare(study, c, kept, bootstraps)) is not None
+    ]
     parts = [
         f"# {study.name}",
         "",
@@ -589,14 +652,18 @@ def render(study: Study, where, docs: pathlib.Path) -> str:
 
 
 def write(study: Study, where, docs: pathlib.Path) -> str:
-    """Writes `docs/<study>.md`: the generated part, then the discussion already there."""
+    """Writes `docs/<study>.md`: the generated part, then the discussion already there (read
+    after the generated part is made, so an edit made to it meanwhile is kept)."""
     path = docs / f"{study.name}.md"
+    bootstraps = Bootstraps(where.run_root / study.name / "report_bootstraps.json")
+    generated = render(study, where, docs, bootstraps)
+    bootstraps.save()
     discussion = "\n## Discussion\n\n(none yet)\n"
     if path.exists():
         text = path.read_text()
         if END in text:
             discussion = text.split(END, 1)[1]
-    text = f"{BEGIN}\n{render(study, where, docs)}\n{END}{discussion}"
+    text = f"{BEGIN}\n{generated}\n{END}{discussion}"
     path.parent.mkdir(parents=True, exist_ok=True)
     io.write_text_atomic(path, text)
     print(f"wrote {path}")

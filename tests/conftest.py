@@ -2,7 +2,9 @@
 
 Most of the suite's time is XLA compiling tiny learners, not running them: the tests compile
 with LLVM's optimisation off (`--xla_backend_optimization_level=0`: a tiny run's training cycle
-compiles in a third of the time; what it computes is the same program), and XLA's persistent
+compiles in a third of the time; what it computes is the same program) and with XLA's CPU fusion
+emitters off (`--xla_cpu_use_fusion_emitters=false`: each eager op and each small jitted function
+compiles in about 0.6 x the time, measured on a 2-core AMD EPYC host), and XLA's persistent
 compilation cache, in a directory that lives as long as the test session and is shared by all
 its processes, compiles each distinct program once (each `Agent` jits its own closures, so jit's
 in-memory cache cannot see a repeat).
@@ -16,7 +18,11 @@ import tempfile
 os.environ.setdefault("MUJOCO_GL", "egl")
 if "--xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = " ".join(
-        [os.environ.get("XLA_FLAGS", ""), "--xla_backend_optimization_level=0"]
+        [
+            os.environ.get("XLA_FLAGS", ""),
+            "--xla_backend_optimization_level=0",
+            "--xla_cpu_use_fusion_emitters=false",
+        ]
     ).strip()
 
 # One cache for the whole session: the first process (pytest-xdist's controller, or pytest

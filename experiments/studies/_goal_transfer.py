@@ -14,6 +14,11 @@ learnt in one setting meets the same inputs in the next; (c'') that CVAE also ac
 the behaviour steps; and (d'), (d''): each of those from the best earlier policy, as (d) is
 (their chains start with a setting-0 run of their own).
 
+Minutes compare only between runs on one kind of host. Where a study's variants train on other
+hosts than its kept (a) did, `scratch_here` retrains (a) at the settings it names, as a condition
+of its own that every variant is compared with (and that is compared with (a): the same runs,
+whose ratio of minutes is the hosts' ratio of speed).
+
 Where transfer is lost: every run of (c) and (d) evaluates its CVAE alone as a policy on its own
 setting (`cvae_own.json`) and on the next one, before anything is trained there
 (`cvae_next.json`), and every run of (a) and (b) its policy on the next setting
@@ -35,6 +40,7 @@ LABELS = (
     ("cvae", "(c) accumulating CVAE"),
     ("both", "(d) both"),
     ("no_her", "(e) no HER"),
+    ("scratch_here", "(a) scratch, again beside the variants"),
 )
 STANDARD_EVAL = "standard_eval.json"
 DIAGNOSIS_EPISODES = 100
@@ -165,14 +171,23 @@ def diagnosis(
     return tuple(found)
 
 
-def comparisons(conditions: tuple[str, ...], variants: tuple[Variant, ...]) -> tuple:
-    """The standard comparisons among `conditions`, then each variant's with (a), with the
-    condition it varies and with its `compared_with`."""
+def comparisons(
+    conditions: tuple[str, ...], variants: tuple[Variant, ...], scratch_here: bool = False
+) -> tuple:
+    """The standard comparisons among `conditions`, then each variant's with (a), with (a)
+    retrained beside it (`scratch_here`), with the condition it varies and with its
+    `compared_with`."""
     standard = tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions))
-    return standard + tuple(
-        Comparison(condition=v.name, baseline=baseline)
-        for v in variants
-        for baseline in ("scratch", v.varies, *v.compared_with)
+    here = ("scratch_here",) if scratch_here else ()
+    again = (Comparison(condition="scratch_here", baseline="scratch"),) if scratch_here else ()
+    return (
+        standard
+        + again
+        + tuple(
+            Comparison(condition=v.name, baseline=baseline)
+            for v in variants
+            for baseline in ("scratch", *here, v.varies, *v.compared_with)
+        )
     )
 
 
@@ -186,10 +201,12 @@ def goal_transfer_study(
     question: str,
     conditions: tuple[str, ...] = CONDITIONS,
     variants: tuple[Variant, ...] = (),
+    scratch_here: tuple[int, ...] = (),
     seeds: tuple[int, ...] = (0, 1, 2),
 ) -> Study:
     """The cells of every condition's chain over `settings`, in the order they can run, and of
-    every variant's."""
+    every variant's; then (a) again at the settings of the indices `scratch_here` (the
+    module's docstring)."""
     for variant in variants:
         if variant.name in conditions or variant.varies not in conditions:
             raise ValueError(f"variant {variant.name!r}: a new name over a condition of the study")
@@ -245,13 +262,19 @@ def goal_transfer_study(
                 evaluations = tuple(dict.fromkeys((*cells[name_k].evaluations, *cell.evaluations)))
                 cell = dataclasses.replace(cells[name_k], evaluations=evaluations)
             cells[name_k] = cell
+    for index in scratch_here:
+        scratch = cells[cell_name("scratch", index)]
+        name_k = f"scratch_here/{index}_{settings[index]}"
+        cells[name_k] = dataclasses.replace(
+            scratch, name=name_k, condition="scratch_here", evaluations=()
+        )
     return Study(
         name=name,
         question=question,
         cells=tuple(cells.values()),
         seeds=seeds,
         thresholds=thresholds,
-        comparisons=comparisons(conditions, variants),
+        comparisons=comparisons(conditions, variants, bool(scratch_here)),
         labels=LABELS + tuple((v.name, v.label) for v in variants),
         sections=("transfer",),
     )

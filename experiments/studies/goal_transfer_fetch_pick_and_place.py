@@ -55,6 +55,9 @@ STUDY = goal_transfer_study(
     # (c'), (c''), (d') and (d''), as on reach but on the cheap step; the grid's first aim is
     # settings 0-2 of each (`--cells cvae_explore/2_near_left` runs that chain).
     variants=relative_variants(RELATIVE, also=CHEAP, also_label="1.3 x step"),
+    # (a)'s kept runs of settings 1 and 2 came mostly from a host twice as fast as the one the
+    # variants train on: (a) again there, for minutes on one host.
+    scratch_here=(1, 2),
     question="pick-and-place's five goal settings one after another: does the earlier policy, "
     "an accumulating CVAE, or both make the next setting faster to learn?",
 )

@@ -21,14 +21,20 @@ TOY = CVAEConfig(enabled=True, hidden_sizes=(64, 64), latent_dim=2)
 
 
 def _train(config, make_batch, steps, seed=0):
+    """`steps` training steps of a CVAE on batches drawn by `make_batch`, in one jitted scan."""
     cvae = make_cvae(config, 1, 1)
     state = cvae.init(jax.random.PRNGKey(seed))
-    step = jax.jit(cvae.train_step)
     rng = np.random.default_rng(seed)
-    for i in range(steps):
-        condition, action = make_batch(rng)
-        state, _ = step(state, condition, action, jnp.ones(len(action)), jax.random.PRNGKey(i))
-    return cvae, state
+    conditions, actions = (np.stack(a) for a in zip(*(make_batch(rng) for _ in range(steps))))
+    keys = jax.vmap(jax.random.PRNGKey)(jnp.arange(steps))
+
+    def step(state, batch):
+        condition, action, key = batch
+        state, _ = cvae.train_step(state, condition, action, jnp.ones(len(action)), key)
+        return state, None
+
+    train = jax.jit(lambda state, batches: jax.lax.scan(step, state, batches)[0])
+    return cvae, train(state, (conditions, actions, keys))
 
 
 def _bimodal(rng, size=256):

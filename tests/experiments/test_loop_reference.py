@@ -1,11 +1,12 @@
 """The training loop reproduces the metrics it gave before it was split into modules
 (`experiments.loop`, `.agent`, `.checkpoints`, `.transfer`): a tiny fetch_reach run of DDPG
 guided by a CVAE with the KL and variance exploration, seed 0, against the metrics
-the single-module loop wrote on 2026-12-21 under the suite's XLA flags (conftest: optimisation
-level 0; `data/loop_reference.json`, every key but the wall-clock and the time breakdown).
-Counts and success rates must be equal; the losses and statistics equal to float32 rounding
-(rtol 1e-5: on this machine they are bit for bit, another CPU's vector units may round the last
-bits differently)."""
+the single-module loop wrote on 2026-12-21 under the suite's XLA flags of then (optimisation
+level 0; they still match with the CPU fusion emitters, turned off since, as below;
+`data/loop_reference.json`, every key but the wall-clock and the time breakdown). Counts and
+success rates must be equal; the losses and statistics equal to float32 rounding (rtol 1e-5: on
+this machine they are bit for bit, another CPU's vector units may round the last bits
+differently)."""
 
 import dataclasses
 import json

@@ -330,17 +330,56 @@ def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(tm
     assert study_report.verdict(*row["mean"][1:]) == "no difference"
 
 
-def test_a_report_rebuild_is_byte_identical_and_keeps_the_discussion(tmp_path):
+def test_a_report_rebuild_is_byte_identical_keeps_the_discussion_and_reuses_its_bootstraps(
+    tmp_path, monkeypatch, capsys
+):
+    from rliable import library
+
     synthetic, where = _synthetic(tmp_path, 3, difference=0.2)
     docs = tmp_path / "docs"
     first = study_report.write(synthetic, where, docs)
+    cache = where.run_root / "synthetic" / "report_bootstraps.json"
+    assert len(json.loads(cache.read_text())) == 3  # final, mean, P(better) of one comparison
     page = docs / "synthetic.md"
     page.write_text(page.read_text().replace("(none yet)", "Our reading: x is better."))
     image = (docs / "synthetic" / "curves.png").read_bytes()
-    second = study_report.write(synthetic, where, docs)
+
+    def no_bootstrap(*args, **kwargs):
+        raise AssertionError("a bootstrap was computed again")
+
+    # Unchanged runs: every estimate is read from the cache, and the page is the same.
+    with monkeypatch.context() as patched:
+        patched.setattr(library, "get_interval_estimates", no_bootstrap)
+        second = study_report.write(synthetic, where, docs)
+        # More resamples are other estimates: computed, not read.
+        patched.setattr(study_report, "REPS", 300)
+        with pytest.raises(AssertionError, match="computed again"):
+            study_report.write(synthetic, where, docs)
     assert "Our reading: x is better." in second
     assert second == first.replace("(none yet)", "Our reading: x is better.")
     assert (docs / "synthetic" / "curves.png").read_bytes() == image
+    # The discussion is read when the page is written, not before its tables are made: an edit
+    # made while they are computed is kept.
+    real_render = study_report.render
+
+    def render_while_edited(*args):
+        generated = real_render(*args)
+        page.write_text(page.read_text().replace("x is better", "edited meanwhile"))
+        return generated
+
+    monkeypatch.setattr(study_report, "render", render_while_edited)
+    assert "Our reading: edited meanwhile." in study_report.write(synthetic, where, docs)
+    monkeypatch.setattr(study_report, "render", real_render)
+    # A damaged cache is one line and an empty cache: the estimates are made again, the same.
+    for damage in ('["a list"]', '{"key": [1, "x", 3]}'):
+        cache.write_text(damage)
+        assert study_report.Bootstraps(cache).entries == {}
+        assert "not a bootstrap cache" in capsys.readouterr().out
+    cache.write_text("{not json")
+    again = study_report.write(synthetic, where, docs)
+    assert again == first.replace("(none yet)", "Our reading: edited meanwhile.")
+    assert capsys.readouterr().out.count("not a bootstrap cache") == 1
+    assert len(json.loads(cache.read_text())) == 3
 
 
 def test_an_optional_evaluation_is_made_where_its_hand_off_is_kept_and_never_retrains(
@@ -593,6 +632,27 @@ def test_the_pick_and_place_variants_take_the_cheap_step_seeing_only_relative_pa
         assert cvae == expected, name
         assert goal.label(name).endswith("1.3 x step")
     assert goal.label("cvae") == "(c) accumulating CVAE"
+
+
+def test_scratch_here_is_scratch_again_at_the_named_settings_and_every_variant_meets_it():
+    from experiments import studies
+
+    goal = studies.get("goal_transfer_fetch_pick_and_place")
+    here = [cell for cell in goal.cells if cell.condition == "scratch_here"]
+    assert [cell.name for cell in here] == ["scratch_here/1_far_right", "scratch_here/2_near_left"]
+    for cell in here:
+        scratch = goal.cell(cell.name.replace("scratch_here", "scratch"))
+        assert cell.config == scratch.config and cell.stratum == scratch.stratum
+        assert cell.policy_from == cell.cvae_from == cell.evaluations == ()
+    compared = {(c.condition, c.baseline) for c in goal.comparisons}
+    assert ("scratch_here", "scratch") in compared
+    variants = ("cvae_relative", "cvae_explore", "both_relative", "both_explore")
+    assert {(v, "scratch_here") for v in variants} <= compared
+    assert not any(c.baseline == "scratch_here" for c in goal.comparisons if c.condition == "cvae")
+    # A study that names no setting has neither the cells nor their comparisons.
+    reach = studies.get("goal_transfer_fetch_reach")
+    assert not any("scratch_here" in (c.condition, c.baseline) for c in reach.comparisons)
+    assert not any(cell.condition == "scratch_here" for cell in reach.cells)
 
 
 def test_pruning_removes_the_hand_offs_nothing_left_reads_and_a_new_reader_retrains(

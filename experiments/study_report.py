@@ -96,7 +96,10 @@ class Bootstraps:
     cache, and the entries are recomputed."""
 
     def __init__(self, path: pathlib.Path | None = None):
+        from importlib.metadata import version
+
         self.path = path
+        self.rliable = version("rliable")
         self.entries: dict[str, list[float]] = {}
         self.changed = False
         if path is None or not path.exists():
@@ -114,9 +117,7 @@ class Bootstraps:
         self.entries = entries
 
     def get(self, kind: str, arrays: tuple[np.ndarray, ...], seed: int, compute):
-        from importlib.metadata import version
-
-        described = [kind, seed, REPS, version("rliable")]
+        described = [kind, seed, REPS, self.rliable]
         described += [[list(a.shape), np.asarray(a, np.float64).ravel().tolist()] for a in arrays]
         key = hashlib.sha256(json.dumps(described).encode()).hexdigest()
         if key not in self.entries:

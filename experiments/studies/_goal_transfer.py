@@ -179,10 +179,9 @@ def comparisons(
     `compared_with`."""
     standard = tuple(c for c in COMPARISONS if {c.condition, c.baseline} <= set(conditions))
     here = ("scratch_here",) if scratch_here else ()
-    again = (Comparison(condition="scratch_here", baseline="scratch"),) if scratch_here else ()
     return (
         standard
-        + again
+        + tuple(Comparison(condition=c, baseline="scratch") for c in here)
         + tuple(
             Comparison(condition=v.name, baseline=baseline)
             for v in variants

@@ -15,8 +15,9 @@ policy (`checkpoints/best.npz`, its policy's networks and normaliser only) for a
 others start from or that is evaluated, the CVAE (`checkpoints/cvae.npz`) for one whose CVAE is
 carried, listed with their SHA-256 in `handoff.json`. A cell that needs an earlier one reads
 the kept hand-off, so a fresh clone with an empty `runs/` continues a study; a kept cell without
-the hand-off a later cell needs (kept before the study kept hand-offs) is trained again, and
-its kept curve checks the retrained one. A hand-off that `handoff.json` lists but that is
+the hand-off a later cell needs (kept before that cell was declared) keeps it from its finished
+run when `runs/` still holds that run with the kept curve, and is trained again otherwise (its
+kept curve then checks the retrained one). A hand-off that `handoff.json` lists but that is
 missing or damaged is an error naming it; nothing kept is overwritten.
 """
 
@@ -129,15 +130,19 @@ def _finished(folder: pathlib.Path) -> bool:
 @dataclasses.dataclass(frozen=True)
 class Step:
     """What a study does for one cell and seed: "train" (train or resume, then keep),
-    "evaluate" (a kept cell's missing evaluation, from its kept policy), "kept", or
-    "borrowed" (another study's cell, not kept yet: that study trains it)."""
+    "evaluate" (a kept cell's missing evaluation, from its kept policy), "keep" (a kept cell
+    that lacks a hand-off a later cell needs, kept again from its finished run in `runs/`,
+    then its missing evaluations), "kept", or "borrowed" (another study's cell, not kept yet:
+    that study trains it)."""
 
     cell: Cell
     seed: int
     action: str
     why: str = ""
     evaluations: tuple[str, ...] = ()
-    """With "evaluate": the evaluation files to make."""
+    """With "evaluate" or "keep": the evaluation files to make."""
+    handoffs: tuple[str, ...] = ()
+    """With "keep": the hand-offs its kept copy lacks."""
 
     @property
     def key(self) -> str:
@@ -232,7 +237,8 @@ def plan(
             if (waited_on and f in read_later[cell.name])
             or any(e.required and reads(e) == f for e in missing)
         )
-        missing = [e.file for e in missing if e.required or handoff_present(kept, (reads(e),))]
+        absent = missing
+        missing = [e.file for e in absent if e.required or handoff_present(kept, (reads(e),))]
         if (kept / "config.json").exists() and not cell.external:
             check_kept(study, cell, seed, kept)
         if cell.external and not _finished(kept):
@@ -242,13 +248,36 @@ def plan(
         elif not _finished(kept):
             step = Step(cell, seed, "train")
         elif not handoff_present(kept, needs_files):
-            step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
+            if _has_handoffs(where.run_dir(study, cell, seed), kept, needs_files):
+                why = "its hand-offs again, from its finished run here"
+                evaluations = tuple(
+                    e.file
+                    for e in absent
+                    if e.required or reads(e) in needs_files or handoff_present(kept, (reads(e),))
+                )
+                step = Step(cell, seed, "keep", why, evaluations, needs_files)
+            else:
+                step = Step(cell, seed, "train", "again: its kept copy lacks a hand-off")
         elif missing:
             step = Step(cell, seed, "evaluate", ", ".join(missing), tuple(missing))
         else:
             step = Step(cell, seed, "kept")
         action[key(cell.name, seed)] = step
     return [action[key(cell.name, seed)] for cell, seed in runs]
+
+
+def _has_handoffs(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> bool:
+    """Whether the finished run `run` holds `files` and is the run kept in `kept` (the same
+    settings and curve): its hand-offs can be kept again without training it again."""
+    from experiments.config import run_difference
+
+    if not _finished(run) or not all((run / f).exists() for f in files):
+        return False
+    try:
+        same = run_difference(_config_of(kept), _config_of(run)) is None
+        return same and keep.differs(io.read_metrics(kept), io.read_metrics(run)) is None
+    except (OSError, ValueError):
+        return False
 
 
 class StudyChanged(ValueError):
@@ -355,15 +384,23 @@ def _other_layout(saved: dict, settings: dict) -> str | None:
     return f"{saved['task']} and {settings['task']} have other observation or goal parts"
 
 
-def keep_cell(run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...]) -> None:
+def keep_cell(
+    run: pathlib.Path, kept: pathlib.Path, files: tuple[str, ...], add: bool = False
+) -> None:
     """Keeps a finished run and its hand-off `files` (the best policy trimmed to what
     `--init-from` and acting read; the CVAE as the run saved it), compressed, and listed with
-    their SHA-256 in handoff.json."""
+    their SHA-256 in handoff.json. `add`: the kept copy is of this run already, and the
+    hand-offs it holds intact stay as they are (only the others are written)."""
     from agents import checkpoint
 
     keep.keep_run(run, kept)
     listed = {}
+    if add and (kept / HANDOFF).exists():
+        before = json.loads((kept / HANDOFF).read_text())
+        listed = {name: sha for name, sha in before.items() if handoff_present(kept, (name,))}
     for name in files:
+        if name in listed:
+            continue
         (kept / name).parent.mkdir(parents=True, exist_ok=True)
         if name == POLICY:
             payload = io.load_checkpoint(run / name)
@@ -398,7 +435,10 @@ def run_step(study: Study, step: Step, where: Where, threads: int | None, *_resu
     """One job of the grid: trains (or resumes) and keeps a cell, or evaluates a kept one."""
     cell, seed = step.cell, step.seed
     kept = where.kept_dir(study, cell, seed)
-    if step.action == "evaluate":
+    if step.action == "keep":
+        files = tuple(sorted({*handed_on(study)[cell.name], *step.handoffs}))
+        keep_cell(where.run_dir(study, cell, seed), kept, files, add=True)
+    if step.action in ("evaluate", "keep"):
         for evaluation in cell.evaluations:
             if evaluation.file in step.evaluations:
                 evaluate(seed, evaluation, kept, kept)
@@ -464,7 +504,8 @@ def run(
             job = functools.partial(run_external, step, where, study, external_python)
         else:
             job = functools.partial(run_step, study, step, where, threads)
-        jobs.append(grid.Job(step.key, job, after, short=step.action == "evaluate"))
+        short = step.action in ("evaluate", "keep")
+        jobs.append(grid.Job(step.key, job, after, short=short))
     return grid.run_jobs(jobs, options)
 
 
@@ -490,7 +531,7 @@ def plan_text(study: Study, steps: list[Step]) -> str:
         else:
             why = f" ({step.why})" if step.why else ""
             lines.append(f"  {step.action:<6} {step.key}{why}")
-    kept = sum(step.action in ("kept", "evaluate") for step in steps)
+    kept = sum(step.action in ("kept", "evaluate", "keep") for step in steps)
     to_train = len(steps) - kept - waiting
     lines.append(f"to train: {to_train}, kept: {kept}, waiting: {waiting}")
     return "\n".join(lines)

@@ -12,7 +12,8 @@ goal distribution. A study may add further guided conditions (`Variant`s); those
 (`agent.cvae.condition_on`: goal-relative features and no absolute positions), so that what it
 learnt in one setting meets the same inputs in the next; (c'') that CVAE also acting a share of
 the behaviour steps; and (d'), (d''): each of those from the best earlier policy, as (d) is
-(their chains start with a setting-0 run of their own).
+(their chains start with a setting-0 run of their own, or, with `share_first_setting`, from
+that of (c') and (c''): with nothing earlier, it is the same run).
 
 Minutes compare only between runs on one kind of host. Where a study's variants train on other
 hosts than its kept (a) did, `scratch_here` retrains (a) at the settings it names, as a condition
@@ -64,6 +65,10 @@ class Variant:
     policy: bool = False
     """Also start from the best earlier policy, as (d) does."""
     compared_with: tuple[str, ...] = ()
+    first_setting_of: str = ""
+    """With `policy`: the (c) variant of the same `changes` whose setting-0 run this chain
+    starts from, as (d) starts from (c)'s (with no earlier setting there is no earlier policy:
+    the two runs would be the same run); empty: a setting-0 run of its own."""
 
     @property
     def varies(self) -> str:
@@ -75,13 +80,15 @@ def relative_variants(
     prior_eps: float = 0.3,
     also: tuple[tuple[str, object], ...] = (),
     also_label: str = "",
+    share_first_setting: bool = False,
 ) -> tuple[Variant, ...]:
     """(c') `cvae_relative`, the accumulating CVAE seeing only `parts` (goal-relative ones, no
     absolute position); (c'') `cvae_explore`, that CVAE also acting a `prior_eps` share of the
     behaviour steps so that the replay holds its successes; (d') `both_relative` and (d'')
     `both_explore`, each of those from the best earlier policy, compared with (b). `also`:
     further `CVAEConfig` changes every one of them makes (a cheaper guided step), named in
-    their labels by `also_label`."""
+    their labels by `also_label`. `share_first_setting`: (d') and (d'') start from the
+    setting-0 runs of (c') and (c'') (`Variant.first_setting_of`) instead of their own."""
     relative = (("condition_on", parts), *also)
     tail = f", {also_label}" if also_label else ""
     guided = (
@@ -101,10 +108,12 @@ def relative_variants(
         f"(d') best earlier policy + goal-relative CVAE{tail}",
         f"(d'') best earlier policy + goal-relative explorer CVAE{tail}",
     )
-    return guided + tuple(map(_from_policy, guided, labels))
+    return guided + tuple(
+        _from_policy(variant, label, share_first_setting) for variant, label in zip(guided, labels)
+    )
 
 
-def _from_policy(variant: Variant, label: str) -> Variant:
+def _from_policy(variant: Variant, label: str, share_first_setting: bool) -> Variant:
     """The (d) variant of the (c) variant `variant`: its CVAE from the best earlier policy,
     compared with (b) and with the (d) variants of what `variant` is compared with."""
     return dataclasses.replace(
@@ -113,6 +122,7 @@ def _from_policy(variant: Variant, label: str) -> Variant:
         label=label,
         policy=True,
         compared_with=("best_earlier", *map(_both, variant.compared_with)),
+        first_setting_of=variant.name if share_first_setting else "",
     )
 
 
@@ -206,9 +216,21 @@ def goal_transfer_study(
     """The cells of every condition's chain over `settings`, in the order they can run, and of
     every variant's; then (a) again at the settings of the indices `scratch_here` (the
     module's docstring)."""
+    by_name = {v.name: v for v in variants}
     for variant in variants:
         if variant.name in conditions or variant.varies not in conditions:
             raise ValueError(f"variant {variant.name!r}: a new name over a condition of the study")
+        if variant.first_setting_of:
+            of = by_name.get(variant.first_setting_of)
+            if not variant.policy or of is None or of.policy or of.changes != variant.changes:
+                raise ValueError(
+                    f"variant {variant.name!r} starts from the setting-0 run of "
+                    f"{variant.first_setting_of!r}, which must be a variant of the study "
+                    "without the earlier policy and with the same changes, and this one must "
+                    "start from the earlier policy"
+                )
+    first_of = {"best_earlier": "scratch", "both": "cvae"}
+    first_of |= {v.name: v.first_setting_of for v in variants if v.first_setting_of}
     conditions = (*conditions, *(v.name for v in variants))
     base = TrainConfig(
         task=task,
@@ -227,7 +249,7 @@ def goal_transfer_study(
 
     def cell_name(condition: str, index: int) -> str:
         if index == 0:  # nothing earlier: (b) is (a)'s run and (d) is (c)'s
-            condition = {"best_earlier": "scratch", "both": "cvae"}.get(condition, condition)
+            condition = first_of.get(condition, condition)
         return f"{condition}/{index}_{settings[index]}"
 
     cells: dict[str, Cell] = {}
@@ -257,7 +279,7 @@ def goal_transfer_study(
                 evaluations=((standard,) if index == last else ())
                 + diagnosis(condition, condition in seeing, index, settings),
             )
-            if name_k in cells:  # setting 0 of (b) or (d): the same run, now in two chains
+            if name_k in cells:  # setting 0 of (b) or a (d): the same run, now in two chains
                 evaluations = tuple(dict.fromkeys((*cells[name_k].evaluations, *cell.evaluations)))
                 cell = dataclasses.replace(cells[name_k], evaluations=evaluations)
             cells[name_k] = cell

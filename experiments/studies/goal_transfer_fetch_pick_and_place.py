@@ -54,7 +54,11 @@ STUDY = goal_transfer_study(
     thresholds=(0.5, 0.9),
     # (c'), (c''), (d') and (d''), as on reach but on the cheap step; the grid's first aim is
     # settings 0-2 of each (`--cells cvae_explore/2_near_left` runs that chain).
-    variants=relative_variants(RELATIVE, also=CHEAP, also_label="1.3 x step"),
+    # (d') and (d'') start from the setting-0 runs of (c') and (c''): the same runs (a setting-0
+    # run of (d'') of its own, seeds 0 and 1, had (c'')'s curve and CVAE to the byte).
+    variants=relative_variants(
+        RELATIVE, also=CHEAP, also_label="1.3 x step", share_first_setting=True
+    ),
     # (a)'s kept runs of settings 1 and 2 came mostly from a host twice as fast as the one the
     # variants train on: (a) again there, for minutes on one host.
     scratch_here=(1, 2),

@@ -91,21 +91,27 @@ def test_the_kl_joins_the_actor_loss_only_where_the_q_filter_keeps_the_state():
             parts, actor_params, state, inputs, condition, 0.1, alpha, key, q_filter
         )
 
-    plain, (_, _, kl, kept, _) = loss(0.0, None)
-    guided, _ = loss(0.5, None)
+    # Jitted (alpha is traced: one program with the filter, one without; op by op, the same
+    # checks compiled each of the loss's and its gradient's operations on its own: 31 s, now 15 s).
+    jitted = jax.jit(loss)
+    plain, (_, _, kl, kept, _) = jitted(0.0, None)
+    guided, _ = jitted(0.5, None)
     # log p of a CVAE is a density: KL(pi || p) is an estimate, not bounded below by 0 on
     # a finite sample, but it is finite and it enters with weight alpha.
     assert np.isfinite(float(kl)) and float(kept) == 1.0
     assert float(guided) == pytest.approx(float(plain) + 0.5 * float(kl), rel=1e-4, abs=1e-5)
-    filtered, (_, _, _, kept, _) = loss(0.5, (lower, higher))
+    filtered, (_, _, _, kept, _) = jitted(0.5, (lower, higher))
     assert float(kept) == 0.0 and float(filtered) == pytest.approx(float(plain), rel=1e-6)
-    kept_all, (_, _, _, kept, _) = loss(0.5, (higher, lower))
+    kept_all, (_, _, _, kept, _) = jitted(0.5, (higher, lower))
     assert float(kept) == 1.0 and float(kept_all) == pytest.approx(float(guided), rel=1e-5)
     # The KL's gradient reaches the actor (the KL is of the policy itself, mean and std).
-    grad = jax.grad(lambda p: loss(0.5, None, p)[0] - loss(0.0, None, p)[0])(state.actor_params)
+    grad = jax.jit(jax.grad(lambda p: jitted(0.5, None, p)[0] - jitted(0.0, None, p)[0]))(
+        state.actor_params
+    )
     assert max(float(jnp.abs(g).max()) for g in jax.tree.leaves(grad)) > 0
-    jitted = jax.jit(loss)(0.5, (higher, lower))[0]
-    assert float(jitted) == pytest.approx(float(kept_all), rel=1e-5)
+    # And the same op by op.
+    eager = loss(0.5, (higher, lower))[0]
+    assert float(eager) == pytest.approx(float(kept_all), rel=1e-5)
 
 
 def test_the_sac_parts_agree_jitted_and_not():

@@ -139,6 +139,57 @@ def test_a_fresh_clone_resumes_from_the_kept_hand_offs_and_trains_only_what_is_m
     )
 
 
+def test_a_kept_cell_lacking_a_new_hand_off_keeps_it_from_its_finished_run_else_trains_again(
+    finished, tmp_path
+):
+    toy, where = finished
+    # A cell declared later that starts from cvae/0's policy, which its kept copy lacks.
+    both = Cell(
+        name="both/1",
+        config=toy.cell("cvae/1").config,
+        policy_from=("cvae/0",),
+        cvae_from=("cvae/0",),
+        condition="both",
+        stratum="1",
+    )
+    later = dataclasses.replace(toy, cells=(*toy.cells, both))
+    # Without runs/ (a fresh clone): cvae/0 trains again.
+    bare = study.Where(tmp_path / "bare" / "runs", tmp_path / "bare" / "results")
+    shutil.copytree(where.results, bare.results)
+    steps = {s.key: s for s in study.plan(later, (0,), bare)}
+    assert steps["cvae/0/seed_0"].action == "train"
+    # With its finished run here: its policy is kept from that run, nothing trains again.
+    clone = study.Where(tmp_path / "runs", tmp_path / "results")
+    shutil.copytree(where.results, clone.results)
+    shutil.copytree(where.run_root, clone.run_root)
+    steps = {s.key: s for s in study.plan(later, (0,), clone)}
+    assert steps["cvae/0/seed_0"].action == "keep"
+    assert "finished run" in study.plan_text(later, list(steps.values()))
+    kept = _kept(clone, toy, "cvae/0")
+    run = clone.run_dir(toy, toy.cell("cvae/0"), 0)
+    cvae_before, metrics_before = (kept / study.CVAE).read_bytes(), (run / "metrics.jsonl").stat()
+    study.run(later, (0,), clone, grid.RayOptions())
+    assert set(json.loads((kept / study.HANDOFF).read_text())) == {study.POLICY, study.CVAE}
+    assert study.handoff_present(kept, (study.POLICY, study.CVAE))
+    assert (kept / study.CVAE).read_bytes() == cvae_before  # what it held stays as it was
+    assert (run / "metrics.jsonl").stat().st_mtime_ns == metrics_before.st_mtime_ns
+    config = json.loads((_kept(clone, later, "both/1") / "config.json").read_text())
+    assert config["init_from"] == str(kept)
+    assert study.plan_text(later, study.plan(later, (0,), clone)).endswith(
+        "to train: 0, kept: 5, waiting: 0"
+    )
+    # A finished run of another curve than the kept one is no source: trains again.
+    other = study.Where(tmp_path / "other" / "runs", tmp_path / "other" / "results")
+    shutil.copytree(where.results, other.results)
+    shutil.copytree(where.run_root, other.run_root)
+    metrics = other.run_dir(toy, toy.cell("cvae/0"), 0) / "metrics.jsonl"
+    lines = metrics.read_text().splitlines()
+    record = json.loads(lines[-1])
+    record["eval/success_rate"] = 0.123
+    metrics.write_text("\n".join([*lines[:-1], json.dumps(record)]) + "\n")
+    assert {s.key: s for s in study.plan(later, (0,), other)}["cvae/0/seed_0"].action == "train"
+
+
 @pytest.mark.parametrize("damage", ["missing", "corrupt"])
 def test_a_missing_or_damaged_kept_hand_off_is_one_error_naming_it(finished, tmp_path, damage):
     toy, where = finished
@@ -625,7 +676,7 @@ def test_the_pick_and_place_variants_take_the_cheap_step_seeing_only_relative_pa
         ("both_relative", 0.0),
         ("both_explore", 0.3),
     ):
-        cvae = goal.cell(f"{name}/0_far_left").config.agent.cvae
+        cvae = goal.cell(f"{name}/1_far_right").config.agent.cvae
         expected = dataclasses.replace(
             cheap.config.agent.cvae, condition_on=RELATIVE, prior_eps=prior_eps
         )
@@ -653,6 +704,45 @@ def test_scratch_here_is_scratch_again_at_the_named_settings_and_every_variant_m
     reach = studies.get("goal_transfer_fetch_reach")
     assert not any("scratch_here" in (c.condition, c.baseline) for c in reach.comparisons)
     assert not any(cell.condition == "scratch_here" for cell in reach.cells)
+
+
+def test_a_policy_variant_can_start_from_its_guided_twins_setting_0_run():
+    from experiments import studies
+    from experiments.studies._goal_transfer import Variant, goal_transfer_study
+
+    goal = studies.get("goal_transfer_fetch_pick_and_place")
+    names = {cell.name for cell in goal.cells}
+    for both, cvae in (("both_relative", "cvae_relative"), ("both_explore", "cvae_explore")):
+        # No setting-0 run of its own: its chain starts from (c')'s or (c'')'s, as (d) from (c)'s.
+        assert f"{both}/0_far_left" not in names
+        first = goal.cell(f"{both}/1_far_right")
+        assert first.policy_from == first.cvae_from == (f"{cvae}/0_far_left",)
+        assert goal.cell(f"{both}/2_near_left").policy_from == (
+            f"{cvae}/0_far_left",
+            f"{both}/1_far_right",
+        )
+    assert goal.cell("cvae_explore/0_far_left").condition == "cvae_explore"
+    # Reach's keep setting-0 runs of their own.
+    reach = studies.get("goal_transfer_fetch_reach")
+    assert "both_explore/0_far_left" in {cell.name for cell in reach.cells}
+    # A twin of other changes, or one without the earlier policy, is refused.
+    from experiments.studies.goal_transfer_fetch_pick_and_place import SCHEDULE
+
+    c = Variant(name="cvae_x", label="x", changes=(("kl_samples", 2),))
+    for twin in (
+        Variant(name="both_x", label="y", changes=(), policy=True, first_setting_of="cvae_x"),
+        Variant(name="both_x", label="y", changes=c.changes, first_setting_of="cvae_x"),
+    ):
+        with pytest.raises(ValueError, match="'both_x' starts from the setting-0 run of 'cvae_x'"):
+            goal_transfer_study(
+                name="x",
+                task="fetch_pick_and_place",
+                settings=("far_left", "far_right"),
+                schedule=SCHEDULE,
+                thresholds=(0.5,),
+                question="?",
+                variants=(c, twin),
+            )
 
 
 def test_pruning_removes_the_hand_offs_nothing_left_reads_and_a_new_reader_retrains(

@@ -229,15 +229,14 @@ def plan(
     action: dict[str, Step] = {}
     for cell, seed in reversed(runs):  # a run's dependents come after it
         kept = where.kept_dir(study, cell, seed)
-        missing = [e for e in cell.evaluations if not (kept / e.file).exists()]
+        absent = [e for e in cell.evaluations if not (kept / e.file).exists()]
         waited_on = any(action[k].action == "train" for k in dependents[key(cell.name, seed)])
         needs_files = tuple(
             f
             for f in files[cell.name]
             if (waited_on and f in read_later[cell.name])
-            or any(e.required and reads(e) == f for e in missing)
+            or any(e.required and reads(e) == f for e in absent)
         )
-        absent = missing
         missing = [e.file for e in absent if e.required or handoff_present(kept, (reads(e),))]
         if (kept / "config.json").exists() and not cell.external:
             check_kept(study, cell, seed, kept)
@@ -250,10 +249,11 @@ def plan(
         elif not handoff_present(kept, needs_files):
             if _has_handoffs(where.run_dir(study, cell, seed), kept, needs_files):
                 why = "its hand-offs again, from its finished run here"
+                # A required evaluation's hand-off is among `needs_files`.
                 evaluations = tuple(
                     e.file
                     for e in absent
-                    if e.required or reads(e) in needs_files or handoff_present(kept, (reads(e),))
+                    if reads(e) in needs_files or handoff_present(kept, (reads(e),))
                 )
                 step = Step(cell, seed, "keep", why, evaluations, needs_files)
             else:
@@ -396,8 +396,8 @@ def keep_cell(
     keep.keep_run(run, kept)
     listed = {}
     if add and (kept / HANDOFF).exists():
-        before = json.loads((kept / HANDOFF).read_text())
-        listed = {name: sha for name, sha in before.items() if handoff_present(kept, (name,))}
+        listed = json.loads((kept / HANDOFF).read_text())
+        handoff_present(kept, tuple(listed))  # raises, naming it, if one is damaged
     for name in files:
         if name in listed:
             continue

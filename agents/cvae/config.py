@@ -1,7 +1,7 @@
 """CVAE settings and the two guidance mechanisms (all off by default)."""
 
 import dataclasses
-from typing import Literal
+from typing import ClassVar, Literal
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -104,6 +104,17 @@ class CVAEConfig:
     states where it applies is logged as `cvae/q_filter_fraction`."""
     kl_weight_decay_cycles: int | None = None
     """Schedule: alpha decays linearly to 0 over this many training cycles."""
+    kl_weight_start: float | None = None
+    """A carried prior's jump start: where the CVAE is carried (`init_from`), alpha starts
+    at this weight and falls linearly to `kl_weight` over `kl_weight_start_cycles` training
+    cycles, so that the actor first follows the prior (whose mean action already does the
+    task in part, on a new goal setting) while the critic learns; a CVAE learnt from nothing
+    has nothing to follow yet, so without `init_from` alpha is `kl_weight` throughout."""
+    kl_weight_start_cycles: int = 100
+    """The cycles over which a jump-started alpha falls to `kl_weight`."""
+
+    CARRIED_ONLY: ClassVar[tuple[str, ...]] = ("kl_weight_start", "kl_weight_start_cycles")
+    """The settings that change nothing in a run without a carried CVAE."""
 
     @property
     def guides(self) -> bool:
@@ -151,6 +162,22 @@ class CVAEConfig:
             raise ValueError(f"agent.cvae.latent_dim must be positive, got {self.latent_dim}")
         if self.q_filter and self.kl_weight <= 0:
             raise ValueError("agent.cvae.q_filter filters the KL term: it needs kl_weight > 0")
+        if self.kl_weight_start is not None:
+            if not (self.kl_weight > 0 and self.kl_weight_start >= 0):
+                raise ValueError(
+                    "agent.cvae.kl_weight_start needs kl_weight > 0 (the alpha it falls to) and "
+                    f"a weight >= 0, got kl_weight {self.kl_weight}, start {self.kl_weight_start}"
+                )
+            if self.kl_target is not None or self.kl_weight_decay_cycles:
+                raise ValueError(
+                    "agent.cvae.kl_weight_start is a schedule of its own: not with kl_target "
+                    "or kl_weight_decay_cycles"
+                )
+            if not self.kl_weight_start_cycles >= 1:
+                raise ValueError(
+                    "agent.cvae.kl_weight_start_cycles must be positive, got "
+                    f"{self.kl_weight_start_cycles}"
+                )
         if self.kl_target is not None and self.kl_weight <= 0:
             raise ValueError("agent.cvae.kl_target needs an initial agent.cvae.kl_weight > 0")
         if isinstance(self.init_from, str):

@@ -1,5 +1,5 @@
 """The KL guidance's weight alpha, shared by every learner: fixed, linearly decayed over
-training cycles, or tuned toward a target divergence."""
+training cycles, jump-started toward a carried prior, or tuned toward a target divergence."""
 
 import math
 
@@ -11,7 +11,8 @@ KL_LOG_ALPHA_RANGE = (math.log(1e-4), math.log(100.0))
 
 
 def kl_weight(config, state):
-    """alpha of the KL term: fixed, linearly decayed over cycles, or tuned (log_alpha).
+    """alpha of the KL term: fixed, linearly decayed over cycles, falling from
+    `kl_weight_start` to `kl_weight` where the CVAE is carried, or tuned (log_alpha).
 
     Args:
         config: the agent settings (`cvae`, `n_batches`).
@@ -21,9 +22,12 @@ def kl_weight(config, state):
     if cvae_config.kl_target is not None:
         return jnp.exp(state.kl_log_alpha)
     alpha = jnp.asarray(cvae_config.kl_weight, jnp.float32)
+    cycles = state.steps // config.n_batches
     if cvae_config.kl_weight_decay_cycles:
-        cycles = state.steps // config.n_batches
         alpha = alpha * jnp.maximum(0.0, 1.0 - cycles / cvae_config.kl_weight_decay_cycles)
+    if cvae_config.kl_weight_start is not None and cvae_config.init_from:
+        left = jnp.maximum(0.0, 1.0 - cycles / cvae_config.kl_weight_start_cycles)
+        alpha = alpha + (cvae_config.kl_weight_start - alpha) * left
     return alpha
 
 

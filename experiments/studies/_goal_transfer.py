@@ -66,9 +66,10 @@ class Variant:
     """Also start from the best earlier policy, as (d) does."""
     compared_with: tuple[str, ...] = ()
     first_setting_of: str = ""
-    """With `policy`: the (c) variant of the same `changes` whose setting-0 run this chain
-    starts from, as (d) starts from (c)'s (with no earlier setting there is no earlier policy:
-    the two runs would be the same run); empty: a setting-0 run of its own."""
+    """The (c) variant whose setting-0 run this chain starts from, as (d) starts from (c)'s:
+    one that differs from this one only by the earlier policy (`policy`) or by settings that
+    act on a carried CVAE alone (`CVAEConfig.CARRIED_ONLY`); with nothing earlier at setting
+    0, the two runs would be the same run. Empty: a setting-0 run of its own."""
 
     @property
     def varies(self) -> str:
@@ -124,6 +125,16 @@ def _from_policy(variant: Variant, label: str, share_first_setting: bool) -> Var
         compared_with=("best_earlier", *map(_both, variant.compared_with)),
         first_setting_of=variant.name if share_first_setting else "",
     )
+
+
+def _same_first_run(variant: Variant, of: Variant | None) -> bool:
+    """Whether `variant`'s setting-0 run is `of`'s: at setting 0 nothing is carried, so the
+    earlier policy and the settings that act on a carried CVAE only change nothing."""
+    if of is None or of.policy:
+        return False
+    mine, theirs = dict(variant.changes), dict(of.changes)
+    differ = {k for k in mine.keys() | theirs.keys() if mine.get(k, None) != theirs.get(k, None)}
+    return differ <= set(CVAEConfig.CARRIED_ONLY) and (variant.policy or bool(differ))
 
 
 def _both(name: str) -> str:
@@ -220,15 +231,16 @@ def goal_transfer_study(
     for variant in variants:
         if variant.name in conditions or variant.varies not in conditions:
             raise ValueError(f"variant {variant.name!r}: a new name over a condition of the study")
-        if variant.first_setting_of:
-            of = by_name.get(variant.first_setting_of)
-            if not variant.policy or of is None or of.policy or of.changes != variant.changes:
-                raise ValueError(
-                    f"variant {variant.name!r} starts from the setting-0 run of "
-                    f"{variant.first_setting_of!r}, which must be a variant of the study "
-                    "without the earlier policy and with the same changes, and this one must "
-                    "start from the earlier policy"
-                )
+        if variant.first_setting_of and not _same_first_run(
+            variant, by_name.get(variant.first_setting_of)
+        ):
+            raise ValueError(
+                f"variant {variant.name!r} starts from the setting-0 run of "
+                f"{variant.first_setting_of!r}, which must be a variant of the study without "
+                "the earlier policy and with the same changes but those that need a carried "
+                f"CVAE ({', '.join(CVAEConfig.CARRIED_ONLY)}); and this one must differ from it "
+                "by the earlier policy or by those"
+            )
     first_of = {"best_earlier": "scratch", "both": "cvae"}
     first_of |= {v.name: v.first_setting_of for v in variants if v.first_setting_of}
     conditions = (*conditions, *(v.name for v in variants))

@@ -3,7 +3,12 @@ learn, carried as the best earlier policy, as one accumulating CVAE, or both?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
-from experiments.studies._goal_transfer import Schedule, goal_transfer_study, relative_variants
+from experiments.studies._goal_transfer import (
+    Schedule,
+    Variant,
+    goal_transfer_study,
+    relative_variants,
+)
 
 # 16 epochs of 50 cycles of 38 episodes (1.52M steps) a setting, the `fast` recipe's learner
 # (batch 1024, 40 SGD steps a cycle, 128 x 3 networks): 12 epochs were too few for a quadrant
@@ -46,6 +51,24 @@ CHEAP = (
     ("train_rows", "kept"),
 )
 
+VARIANTS = relative_variants(
+    RELATIVE, also=CHEAP, also_label="1.3 x step", share_first_setting=True
+)
+_EXPLORE = next(v for v in VARIANTS if v.name == "cvae_explore")
+
+# (c''') (c'') with the KL jump-started toward the carried CVAE: alpha 1.0 at the start of each
+# later setting, falling to the study's 0.05 over 100 cycles (two epochs), so that the actor
+# first does what the carried CVAE's mean does (0.49-0.74 success alone on the next setting,
+# where (c'')'s actor starts from nothing) while the critic learns. Its setting-0 run is
+# (c'')'s: nothing is carried there.
+JUMP_START = Variant(
+    name="cvae_jumpstart",
+    label="(c''') goal-relative explorer CVAE, KL jump-started, 1.3 x step",
+    changes=(*_EXPLORE.changes, ("kl_weight_start", 1.0), ("kl_weight_start_cycles", 100)),
+    compared_with=("cvae_explore",),
+    first_setting_of="cvae_explore",
+)
+
 STUDY = goal_transfer_study(
     name="goal_transfer_fetch_pick_and_place",
     task="fetch_pick_and_place",
@@ -56,9 +79,7 @@ STUDY = goal_transfer_study(
     # settings 0-2 of each (`--cells cvae_explore/2_near_left` runs that chain).
     # (d') and (d'') start from the setting-0 runs of (c') and (c''): the same runs (a setting-0
     # run of (d'') of its own, seeds 0 and 1, had (c'')'s curve and CVAE to the byte).
-    variants=relative_variants(
-        RELATIVE, also=CHEAP, also_label="1.3 x step", share_first_setting=True
-    ),
+    variants=(*VARIANTS, JUMP_START),
     # (a)'s kept runs of settings 1 and 2 came mostly from a host twice as fast as the one the
     # variants train on: (a) again there, for minutes on one host.
     scratch_here=(1, 2),

@@ -249,6 +249,45 @@ def test_tuned_kl_weight_moves_toward_its_target_and_stays_in_range(target, rise
     assert np.isfinite(float(metrics["loss/actor"]))
 
 
+def test_a_jump_started_kl_weight_falls_to_its_floor_only_toward_a_carried_cvae():
+    from agents.cvae.config import CVAEConfig
+
+    cvae = CVAEConfig(
+        enabled=True,
+        hidden_sizes=(16,),
+        kl_weight=0.05,
+        kl_samples=4,
+        kl_weight_start=1.0,
+        kl_weight_start_cycles=4,
+    )
+    episodes = _episodes(np.random.default_rng(2))
+    replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
+    config = dataclasses.replace(TINY, cvae=dataclasses.replace(cvae, init_from=("c.npz",)))
+    learner = make_learner(config, SPEC)
+    state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
+    cycle = jax.jit(learner.train_cycle)
+    alphas, here = [], []
+    for _ in range(6):
+        # Toward a CVAE learnt in this run (no `init_from`), at the same step count.
+        here.append(float(guidance.kl_weight(dataclasses.replace(TINY, cvae=cvae), state)))
+        state, metrics = cycle(state, replay)
+        alphas.append(float(metrics["cvae/kl_weight"]))
+    # The weight each cycle's SGD steps used (their mean over the cycle's 3 steps, which all
+    # count the same cycle): 1.0 at cycle 0, a quarter of the way down each cycle, the floor
+    # from cycle 4 on; toward a CVAE learnt here, the floor throughout.
+    np.testing.assert_allclose(alphas, [1.0, 0.7625, 0.525, 0.2875, 0.05, 0.05], rtol=1e-5)
+    np.testing.assert_allclose(here, [0.05] * 6, rtol=1e-5)
+    # Bad schedules are refused, each with one line naming the setting.
+    for bad, match in (
+        (dict(kl_weight=0.0), "kl_weight_start needs kl_weight > 0"),
+        (dict(kl_target=1.0), "kl_weight_start is a schedule of its own"),
+        (dict(kl_weight_decay_cycles=3), "kl_weight_start is a schedule of its own"),
+        (dict(kl_weight_start_cycles=0), "kl_weight_start_cycles must be positive"),
+    ):
+        with pytest.raises(ValueError, match=match):
+            dataclasses.replace(cvae, **bad).validate()
+
+
 def test_saturated_fraction_reports_an_actor_stuck_at_its_bounds():
     learner = make_learner(TINY, SPEC)
     state = learner.init(jax.random.PRNGKey(0))

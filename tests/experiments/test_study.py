@@ -706,7 +706,7 @@ def test_scratch_here_is_scratch_again_at_the_named_settings_and_every_variant_m
     assert not any(cell.condition == "scratch_here" for cell in reach.cells)
 
 
-def test_a_policy_variant_can_start_from_its_guided_twins_setting_0_run():
+def test_a_variant_can_start_from_its_twins_setting_0_run():
     from experiments import studies
     from experiments.studies._goal_transfer import Variant, goal_transfer_study
 
@@ -722,16 +722,28 @@ def test_a_policy_variant_can_start_from_its_guided_twins_setting_0_run():
             f"{both}/1_far_right",
         )
     assert goal.cell("cvae_explore/0_far_left").condition == "cvae_explore"
+    # (c''') differs from (c'') only by its KL's jump start, which needs a carried CVAE: its
+    # chain starts from (c'')'s setting-0 run and then carries its own CVAE (no policy).
+    assert "cvae_jumpstart/0_far_left" not in names
+    jump = goal.cell("cvae_jumpstart/1_far_right")
+    assert jump.cvae_from == ("cvae_explore/0_far_left",) and jump.policy_from == ()
+    assert goal.cell("cvae_jumpstart/2_near_left").cvae_from == ("cvae_jumpstart/1_far_right",)
+    assert jump.config.agent.cvae.kl_weight_start == 1.0
+    assert goal.cell("cvae_explore/1_far_right").config.agent.cvae.kl_weight_start is None
     # Reach's keep setting-0 runs of their own.
     reach = studies.get("goal_transfer_fetch_reach")
     assert "both_explore/0_far_left" in {cell.name for cell in reach.cells}
-    # A twin of other changes, or one without the earlier policy, is refused.
+    # A twin of other changes (beyond those that need a carried CVAE), or one the same at
+    # setting 0 and after (no earlier policy, nothing else), is refused.
     from experiments.studies.goal_transfer_fetch_pick_and_place import SCHEDULE
 
     c = Variant(name="cvae_x", label="x", changes=(("kl_samples", 2),))
     for twin in (
         Variant(name="both_x", label="y", changes=(), policy=True, first_setting_of="cvae_x"),
         Variant(name="both_x", label="y", changes=c.changes, first_setting_of="cvae_x"),
+        Variant(
+            name="both_x", label="y", changes=(("kl_weight_start", 1.0),), first_setting_of="cvae_x"
+        ),
     ):
         with pytest.raises(ValueError, match="'both_x' starts from the setting-0 run of 'cvae_x'"):
             goal_transfer_study(

@@ -112,8 +112,18 @@ class CVAEConfig:
     has nothing to follow yet, so without `init_from` alpha is `kl_weight` throughout."""
     kl_weight_start_cycles: int = 100
     """The cycles over which a jump-started alpha falls to `kl_weight`."""
+    hold_cycles: int = 0
+    """A carried CVAE (`init_from`) keeps its parameters for this many training cycles before
+    it learns on this run's data: on a new goal setting, the actions that first get a goal met
+    (mostly hindsight goals of an actor that cannot do the task yet) teach it what that actor
+    does: on pick-and-place's setting 1 (seed 0) its success alone fell from 0.38 to 0.22 over
+    the first 50 cycles (docs/results). 0: it learns from the start."""
 
-    CARRIED_ONLY: ClassVar[tuple[str, ...]] = ("kl_weight_start", "kl_weight_start_cycles")
+    CARRIED_ONLY: ClassVar[tuple[str, ...]] = (
+        "kl_weight_start",
+        "kl_weight_start_cycles",
+        "hold_cycles",
+    )
     """The settings that change nothing in a run without a carried CVAE."""
 
     @property
@@ -178,6 +188,8 @@ class CVAEConfig:
                     "agent.cvae.kl_weight_start_cycles must be positive, got "
                     f"{self.kl_weight_start_cycles}"
                 )
+        if not (int(self.hold_cycles) == self.hold_cycles and self.hold_cycles >= 0):
+            raise ValueError(f"agent.cvae.hold_cycles must be >= 0, got {self.hold_cycles}")
         if self.kl_target is not None and self.kl_weight <= 0:
             raise ValueError("agent.cvae.kl_target needs an initial agent.cvae.kl_weight > 0")
         if isinstance(self.init_from, str):

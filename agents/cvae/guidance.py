@@ -31,6 +31,15 @@ def kl_weight(config, state):
     return alpha
 
 
+def holding(config, state):
+    """Whether a carried CVAE still keeps its parameters this cycle (`cvae.hold_cycles`): a
+    scalar bool, or None where it never does (nothing carried, or no hold)."""
+    cvae_config = config.cvae
+    if not (cvae_config.hold_cycles and cvae_config.init_from):
+        return None
+    return state.steps // config.n_batches < cvae_config.hold_cycles
+
+
 def tuned_log_alpha(log_alpha, kl, target: float, learning_rate: float):
     """One step of alpha's tuning toward a target KL (as SPiRL tunes its prior weight): up
     while the KL exceeds the target, down below it. The clip keeps alpha finite where the

@@ -86,7 +86,8 @@ class Guidance(NamedTuple):
     """What one SGD step's CVAE and KL term work on: the KL's rows of the batch (the first
     `cvae.batch_size`, a random subset; all by default) and their condition, alpha, what the
     learner's Q-filter needs (or None), the CVAE samples of its KL (or None), and the rows the
-    CVAE trains on with their condition (the KL's unless `cvae.train_rows` is `kept`)."""
+    CVAE trains on with their condition (the KL's unless `cvae.train_rows` is `kept`), and
+    whether a carried CVAE holds still this step (`guidance.holding`; None: it never does)."""
 
     rows: slice
     condition: jax.Array
@@ -95,6 +96,7 @@ class Guidance(NamedTuple):
     samples: jax.Array | None = None
     train_rows: object = None
     train_condition: jax.Array | None = None
+    hold: jax.Array | None = None
 
 
 def guidance_inputs(
@@ -135,12 +137,14 @@ def guidance_inputs(
         q_filter = q_filter_values(
             parts, state, inputs[rows], condition, jax.random.fold_in(key, 1), samples
         )
-    return Guidance(rows, condition, alpha, q_filter, samples, train_rows, train_condition)
+    hold = guidance.holding(parts.config, state)
+    return Guidance(rows, condition, alpha, q_filter, samples, train_rows, train_condition, hold)
 
 
 def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept, train_cvae=True):
     """After the actor's and critic's step: one CVAE step on its rows (with their data
-    weights; none where not `train_cvae`) and alpha's tuning. Returns `(state, metrics)`."""
+    weights; none where not `train_cvae`, nor, in effect, while a carried CVAE holds) and
+    alpha's tuning. Returns `(state, metrics)`."""
     metrics = {}
     if parts.cvae is not None and train_cvae:
         rows = guided.train_rows
@@ -148,6 +152,10 @@ def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept,
         cvae_state, metrics = parts.cvae.train_step(
             state.cvae_state, guided.train_condition, batch.action[rows], weights, key
         )
+        if guided.hold is not None:  # a carried CVAE that does not learn yet: loss measured
+            cvae_state = jax.tree.map(
+                lambda kept, new: jnp.where(guided.hold, kept, new), state.cvae_state, cvae_state
+            )
         state = state._replace(cvae_state=cvae_state)
         metrics.update(cvae_data.kept_fractions(weights, batch.relabelled[rows]))
     if parts.use_kl:

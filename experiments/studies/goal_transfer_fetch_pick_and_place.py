@@ -56,15 +56,23 @@ VARIANTS = relative_variants(
 )
 _EXPLORE = next(v for v in VARIANTS if v.name == "cvae_explore")
 
-# (c''') (c'') with the KL jump-started toward the carried CVAE: alpha 1.0 at the start of each
-# later setting, falling to the study's 0.05 over 100 cycles (two epochs), so that the actor
-# first does what the carried CVAE's mean does (0.49-0.74 success alone on the next setting,
-# where (c'')'s actor starts from nothing) while the critic learns. Its setting-0 run is
-# (c'')'s: nothing is carried there.
+# (c''') (c'') with the carried CVAE held still and followed first: at the start of each later
+# setting it does not learn for 100 cycles (two epochs), and alpha starts at 20 and falls to the
+# study's 0.05 over those cycles, so that the actor first does what the carried CVAE's mean
+# does (0.27-0.46 success alone on setting 1, 0.49-0.74 on setting 2, where (c'')'s actor
+# starts from nothing) while the critic learns. A pilot with alpha from 1.0 and the CVAE
+# learning from the start (seed 0, setting 1): 0.04, 0.06, 0.26 at the first three
+# evaluations, (c'')'s 0.04, 0.04, 0.16, with the CVAE alone down from 0.38 to 0.22 after
+# 50 cycles. Its setting-0 run is (c'')'s: nothing is carried there.
 JUMP_START = Variant(
     name="cvae_jumpstart",
-    label="(c''') goal-relative explorer CVAE, KL jump-started, 1.3 x step",
-    changes=(*_EXPLORE.changes, ("kl_weight_start", 1.0), ("kl_weight_start_cycles", 100)),
+    label="(c''') goal-relative explorer CVAE, held and followed first, 1.3 x step",
+    changes=(
+        *_EXPLORE.changes,
+        ("hold_cycles", 100),
+        ("kl_weight_start", 20.0),
+        ("kl_weight_start_cycles", 100),
+    ),
     compared_with=("cvae_explore",),
     first_setting_of="cvae_explore",
 )

@@ -249,7 +249,7 @@ def test_tuned_kl_weight_moves_toward_its_target_and_stays_in_range(target, rise
     assert np.isfinite(float(metrics["loss/actor"]))
 
 
-def test_a_jump_started_kl_weight_falls_to_its_floor_only_toward_a_carried_cvae():
+def test_a_carried_cvae_holds_still_and_its_jump_started_kl_weight_falls_to_its_floor():
     from agents.cvae.config import CVAEConfig
 
     cvae = CVAEConfig(
@@ -259,6 +259,7 @@ def test_a_jump_started_kl_weight_falls_to_its_floor_only_toward_a_carried_cvae(
         kl_samples=4,
         kl_weight_start=1.0,
         kl_weight_start_cycles=4,
+        hold_cycles=2,
     )
     episodes = _episodes(np.random.default_rng(2))
     replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
@@ -266,12 +267,24 @@ def test_a_jump_started_kl_weight_falls_to_its_floor_only_toward_a_carried_cvae(
     learner = make_learner(config, SPEC)
     state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
     cycle = jax.jit(learner.train_cycle)
-    alphas, here = [], []
+    alphas, here, moved = [], [], []
+    own = dataclasses.replace(TINY, cvae=cvae)
     for _ in range(6):
         # Toward a CVAE learnt in this run (no `init_from`), at the same step count.
-        here.append(float(guidance.kl_weight(dataclasses.replace(TINY, cvae=cvae), state)))
+        here.append(float(guidance.kl_weight(own, state)))
+        assert guidance.holding(own, state) is None
+        before = state.cvae_state
         state, metrics = cycle(state, replay)
         alphas.append(float(metrics["cvae/kl_weight"]))
+        moved.append(
+            any(
+                not np.array_equal(a, b)
+                for a, b in zip(jax.tree.leaves(before), jax.tree.leaves(state.cvae_state))
+            )
+        )
+        assert np.isfinite(float(metrics["cvae/loss"]))
+    # The carried CVAE (parameters, optimiser, step count) keeps still for 2 cycles, then learns.
+    assert moved == [False, False, True, True, True, True]
     # The weight each cycle's SGD steps used (their mean over the cycle's 3 steps, which all
     # count the same cycle): 1.0 at cycle 0, a quarter of the way down each cycle, the floor
     # from cycle 4 on; toward a CVAE learnt here, the floor throughout.
@@ -283,6 +296,7 @@ def test_a_jump_started_kl_weight_falls_to_its_floor_only_toward_a_carried_cvae(
         (dict(kl_target=1.0), "kl_weight_start is a schedule of its own"),
         (dict(kl_weight_decay_cycles=3), "kl_weight_start is a schedule of its own"),
         (dict(kl_weight_start_cycles=0), "kl_weight_start_cycles must be positive"),
+        (dict(hold_cycles=-1), "hold_cycles must be >= 0"),
     ):
         with pytest.raises(ValueError, match=match):
             dataclasses.replace(cvae, **bad).validate()

@@ -728,7 +728,7 @@ def test_a_variant_can_start_from_its_twins_setting_0_run():
     jump = goal.cell("cvae_jumpstart/1_far_right")
     assert jump.cvae_from == ("cvae_explore/0_far_left",) and jump.policy_from == ()
     assert goal.cell("cvae_jumpstart/2_near_left").cvae_from == ("cvae_jumpstart/1_far_right",)
-    assert jump.config.agent.cvae.kl_weight_start == 1.0
+    assert jump.config.agent.cvae.kl_weight_start == 20.0 and jump.config.agent.cvae.hold_cycles
     assert goal.cell("cvae_explore/1_far_right").config.agent.cvae.kl_weight_start is None
     # Reach's keep setting-0 runs of their own.
     reach = studies.get("goal_transfer_fetch_reach")

@@ -319,7 +319,8 @@ def figure(study: Study, kept, path: pathlib.Path) -> pathlib.Path:
 
 def curves_figure(study: Study, kept):
     """One panel per stratum: success against env steps, the conditions overlaid, the median
-    over seeds with the min-max band; a condition with fewer seeds than the most is marked."""
+    over seeds with the min-max band; one legend entry a condition, marked where it has fewer
+    seeds than the most in some panel (past ten conditions, the colours repeat dashed)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -334,6 +335,9 @@ def curves_figure(study: Study, kept):
     fig_width = 3.4 * max(columns, 2)
     fig, axes = plt.subplots(rows, columns, figsize=(fig_width, 2.9 * rows), squeeze=False)
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    counts = {}
+    for (condition, _), runs in kept.items():
+        counts.setdefault(condition, set()).add(len(runs))
     for ax, stratum in zip(axes.flat, strata):
         for index, condition in enumerate(study.conditions):
             runs = kept.get((condition, stratum))
@@ -345,10 +349,13 @@ def curves_figure(study: Study, kept):
                 [[x["eval/success_rate"] for x in r.records[:length]] for r in runs.values()]
             )
             label = study.label(condition)
-            if len(runs) < width:
-                label += f" ({len(runs)} of {width} seeds)"
+            low, high = min(counts[condition]), max(counts[condition])
+            if low < width:
+                seeds = f"{low}" if low == high else f"{low}-{high}"
+                label += f" ({seeds} of {width} seeds)"
             colour = colours[index % len(colours)]
-            ax.plot(steps, np.median(values, axis=0), color=colour, label=label)
+            style = ("-", "--", ":")[index // len(colours) % 3]
+            ax.plot(steps, np.median(values, axis=0), color=colour, label=label, linestyle=style)
             ax.fill_between(steps, values.min(0), values.max(0), color=colour, alpha=0.15)
         ax.set_title(stratum, fontsize=9)
         ax.set_ylim(-0.02, 1.02)

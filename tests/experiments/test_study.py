@@ -295,6 +295,22 @@ def _synthetic(
     return synthetic, where
 
 
+def test_the_figure_names_each_condition_once_however_many_seeds_each_panel_has(tmp_path):
+    import matplotlib.pyplot as plt
+
+    names = tuple(f"c{i}" for i in range(12))
+    synthetic, where = _synthetic(tmp_path, 3, 0.2, strata=2, names=names)
+    shutil.rmtree(where.kept_dir(synthetic, synthetic.cell("c1/0"), 2))
+    fig = study_report.curves_figure(synthetic, study_report.collect(synthetic, where))
+    legend = fig.legends[0]
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert texts == ["c0", "c1 (2-3 of 3 seeds)", *names[2:]]
+    # Past ten conditions the colours repeat, dashed: no two entries look the same.
+    looks = {(h.get_color(), h.get_linestyle()) for h in legend.legend_handles}
+    assert len(looks) == len(names)
+    plt.close(fig)
+
+
 def test_a_one_panel_figure_holds_its_title_and_a_legend_of_long_names(tmp_path):
     import matplotlib.pyplot as plt
 

@@ -22,7 +22,7 @@ def kl_weight(config, state):
     if cvae_config.kl_target is not None:
         return jnp.exp(state.kl_log_alpha)
     alpha = jnp.asarray(cvae_config.kl_weight, jnp.float32)
-    cycles = state.steps // config.n_batches
+    cycles = _cycles(config, state)
     if cvae_config.kl_weight_decay_cycles:
         alpha = alpha * jnp.maximum(0.0, 1.0 - cycles / cvae_config.kl_weight_decay_cycles)
     if cvae_config.kl_weight_start is not None and cvae_config.init_from:
@@ -37,7 +37,12 @@ def holding(config, state):
     cvae_config = config.cvae
     if not (cvae_config.hold_cycles and cvae_config.init_from):
         return None
-    return state.steps // config.n_batches < cvae_config.hold_cycles
+    return _cycles(config, state) < cvae_config.hold_cycles
+
+
+def _cycles(config, state):
+    """The training cycles before this SGD step (a cycle is `n_batches` steps)."""
+    return state.steps // config.n_batches
 
 
 def tuned_log_alpha(log_alpha, kl, target: float, learning_rate: float):

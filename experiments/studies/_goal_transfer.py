@@ -133,7 +133,7 @@ def _same_first_run(variant: Variant, of: Variant | None) -> bool:
     if of is None or of.policy:
         return False
     mine, theirs = dict(variant.changes), dict(of.changes)
-    differ = {k for k in mine.keys() | theirs.keys() if mine.get(k, None) != theirs.get(k, None)}
+    differ = {k for k in mine.keys() | theirs.keys() if mine.get(k) != theirs.get(k)}
     return differ <= set(CVAEConfig.CARRIED_ONLY) and (variant.policy or bool(differ))
 
 

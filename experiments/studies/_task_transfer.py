@@ -9,7 +9,8 @@ target; (d) `both`. Tasks of other sizes are carried through their feature map
 (`tasks.common.features`). Further source tasks (`also_from`) add (c′) `cvae_fused`: (c) with
 the CVAEs of every source fused into one prior (`agent.cvae.fusion`). Named parts (`seeing`)
 add (c″) `cvae_seeing`: (c) with a CVAE that sees only those parts (`agent.cvae.condition_on`),
-learnt by a source run of its own, `source_seeing`.
+learnt by a source run of its own, `source_seeing`; `seeing_variants` add further target
+conditions on that source's CVAE (other guidance of the same prior).
 
 Where transfer is lost: every source run evaluates its CVAE alone as a policy on its own task
 (`cvae_own.json`) and on the target before anything is trained there (`cvae_target.json`), and
@@ -70,6 +71,7 @@ def task_transfer_study(
     shared_source_seed: int | None = None,
     also_from: tuple[TrainConfig, ...] = (),
     seeing: tuple[str, ...] = (),
+    seeing_variants: tuple[tuple[str, str, tuple[tuple[str, object], ...]], ...] = (),
 ) -> Study:
     """The source cell(s) and the target's conditions.
 
@@ -81,7 +83,12 @@ def task_transfer_study(
             None: a source run per seed.
         also_from: source runs of further tasks whose CVAEs are fused into (c′).
         seeing: the named parts the CVAE of (c″) and of its source run sees (none: no (c″)).
+        seeing_variants: (name, label, `CVAEConfig` changes) of further conditions guided by
+            `source_seeing`'s CVAE, each (c″) with those changes, compared with scratch and
+            with (c″).
     """
+    if seeing_variants and not seeing:
+        raise ValueError("seeing_variants guide with source_seeing's CVAE: they need seeing")
     seeds = None if shared_source_seed is None else (shared_source_seed,)
     common = dict(condition="source", seeds=seeds, evaluations=diagnosis(target.task))
     cells = [Cell(name="source", config=source, stratum=source.task, **common)]
@@ -142,13 +149,30 @@ def task_transfer_study(
             Comparison(condition="cvae_seeing", baseline="scratch"),
             Comparison(condition="cvae_seeing", baseline="cvae"),
         ]
+    labels = list(LABELS)
+    for variant, label, changes in seeing_variants:
+        config = sees(guided)
+        cells.append(
+            Cell(
+                name=variant,
+                config=_with_cvae(config, dataclasses.replace(config.agent.cvae, **dict(changes))),
+                cvae_from=("source_seeing",),
+                condition=variant,
+                **arm,
+            )
+        )
+        comparisons += [
+            Comparison(condition=variant, baseline="scratch"),
+            Comparison(condition=variant, baseline="cvae_seeing"),
+        ]
+        labels.append((variant, label))
     return Study(
         name=name,
         question=question,
         cells=tuple(cells),
         thresholds=thresholds,
         comparisons=tuple(comparisons),
-        labels=LABELS,
+        labels=tuple(labels),
     )
 
 

@@ -1,11 +1,13 @@
 """Does what was learnt rotating a cube make rotating an egg faster to learn, carried as the
 cube's policy, its CVAE, both, the cube's and the pen's CVAEs fused, or a CVAE of the cube that
-sees only the hand and the object's pose relative to its target?"""
+sees only the hand and the object's pose relative to its target (guiding by the KL alone, or
+also acting and followed first, as pick-and-place's (c''') does)?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
 from experiments.config import TrainConfig
 from experiments.studies._task_transfer import task_transfer_study
+from experiments.studies.goal_transfer_fetch_pick_and_place import CHEAP
 
 # The hand's `fast` recipe: 38 episodes a cycle, batch 1024, 80 SGD steps, 128 x 3 networks.
 LEARNER = AgentConfig(hidden_sizes=(128, 128, 128), batch_size=1024, n_batches=80)
@@ -23,7 +25,8 @@ STUDY = task_transfer_study(
     name="task_transfer_hand_block_to_egg",
     question="the hand's cube (rotate z), then the egg: does the cube's policy, its CVAE, both, "
     "the cube's and the pen's CVAEs fused, or a cube CVAE that sees only the hand and the "
-    "object's pose relative to its target make the egg faster to learn?",
+    "object's pose relative to its target (guiding, or also acting and followed first) make "
+    "the egg faster to learn?",
     source=TrainConfig(task="hand_block_rotate_z", **SOURCE),
     also_from=(TrainConfig(task="hand_pen_rotate", **SOURCE),),
     target=TrainConfig(
@@ -34,4 +37,20 @@ STUDY = task_transfer_study(
     # (c''): a prior over the hand's own state and the object's pose relative to its target,
     # nothing of where the object is: what rotating a cube and an egg share.
     seeing=("hand_qpos", "hand_qvel", "goal_minus_achieved"),
+    # (c''') what transferred across pick-and-place's goal settings, on that prior: it also
+    # acts a 0.3 share of the behaviour steps, and is held still for the first 100 cycles (two
+    # of the egg's eight epochs) while alpha falls from 20 to 0.05, on the cheap guided step.
+    seeing_variants=(
+        (
+            "cvae_seeing_jumpstart",
+            "(c''') seeing named parts, explorer, held and followed first, cheap step",
+            (
+                *CHEAP,
+                ("prior_eps", 0.3),
+                ("hold_cycles", 100),
+                ("kl_weight_start", 20.0),
+                ("kl_weight_start_cycles", 100),
+            ),
+        ),
+    ),
 )

@@ -642,6 +642,48 @@ def test_the_cube_to_egg_study_declares_a_prior_that_sees_named_parts_and_its_di
         assert not any(e.required for e in files.values())
 
 
+def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap_step():
+    """(c''') on the egg is (c'') on the same source CVAE with only the explorer share, the
+    hold, alpha's start and the cheap step's settings changed, and is compared with both."""
+    from experiments import studies
+    from experiments.studies._task_transfer import task_transfer_study
+
+    egg = studies.get("task_transfer_hand_block_to_egg")
+    seeing, jump = egg.cell("cvae_seeing"), egg.cell("cvae_seeing_jumpstart")
+    assert jump.cvae_from == ("source_seeing",) and not jump.policy_from
+    cvae = jump.config.agent.cvae
+    assert (cvae.prior_eps, cvae.hold_cycles, cvae.kl_weight_start) == (0.3, 100, 20.0)
+    assert (cvae.batch_size, cvae.update_every, cvae.train_rows) == (256, 2, "kept")
+    undone = dataclasses.replace(
+        cvae,
+        prior_eps=0.0,
+        hold_cycles=0,
+        kl_weight_start=None,
+        batch_size=None,
+        hidden_sizes=(256, 256),
+        kl_samples=8,
+        update_every=1,
+        train_rows="first",
+    )
+    assert undone == seeing.config.agent.cvae
+    assert dataclasses.replace(jump.config, agent=seeing.config.agent) == seeing.config
+    names = {c.name for c in egg.comparisons}
+    assert {"cvae_seeing_jumpstart vs scratch", "cvae_seeing_jumpstart vs cvae_seeing"} <= names
+    assert egg.label("cvae_seeing_jumpstart").startswith("(c''')")
+    # A variant on a source CVAE that does not exist is refused.
+    base = egg.cell("scratch").config
+    with pytest.raises(ValueError, match="need seeing"):
+        task_transfer_study(
+            name="x",
+            question="x",
+            source=base,
+            target=base,
+            guidance=seeing.config.agent.cvae,
+            thresholds=(0.1,),
+            seeing_variants=(("v", "v", ()),),
+        )
+
+
 def test_the_cheap_guided_step_differs_from_c_only_in_its_rows_width_samples_and_steps():
     """The cheap arm is (c) of setting 0 with the CVAE's rows, width, KL samples, update rate
     and the choice of its rows (the kept ones) changed, and nothing else."""

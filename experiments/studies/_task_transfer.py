@@ -12,6 +12,10 @@ add (c″) `cvae_seeing`: (c) with a CVAE that sees only those parts (`agent.cva
 learnt by a source run of its own, `source_seeing`; `seeing_variants` add further target
 conditions on that source's CVAE (other guidance of the same prior).
 
+Minutes compare only between runs on one kind of host: `scratch_here` trains (a) again, as a
+condition of its own that (c″) and the `seeing_variants` are compared with (and that is compared
+with (a): the same runs, whose ratio of minutes is the hosts' ratio of speed).
+
 Where transfer is lost: every source run evaluates its CVAE alone as a policy on its own task
 (`cvae_own.json`) and on the target before anything is trained there (`cvae_target.json`), and
 its policy on the target (`actor_target.json`), where its hand-offs are kept.
@@ -34,6 +38,7 @@ LABELS = (
     ("cvae_fused", "(c') fused CVAEs"),
     ("source_seeing", "source, CVAE seeing named parts"),
     ("cvae_seeing", "(c'') source CVAE seeing named parts"),
+    ("scratch_here", "(a) scratch, again beside the variants"),
 )
 
 
@@ -72,6 +77,7 @@ def task_transfer_study(
     also_from: tuple[TrainConfig, ...] = (),
     seeing: tuple[str, ...] = (),
     seeing_variants: tuple[tuple[str, str, tuple[tuple[str, object], ...]], ...] = (),
+    scratch_here: bool = False,
 ) -> Study:
     """The source cell(s) and the target's conditions.
 
@@ -86,6 +92,7 @@ def task_transfer_study(
         seeing_variants: (name, label, `CVAEConfig` changes) of further conditions guided by
             `source_seeing`'s CVAE, each (c″) with those changes, compared with scratch and
             with (c″).
+        scratch_here: (a) again, for minutes on the host (c″) and its variants train on.
     """
     if seeing_variants and not seeing:
         raise ValueError("seeing_variants guide with source_seeing's CVAE: they need seeing")
@@ -166,6 +173,14 @@ def task_transfer_study(
             Comparison(condition=variant, baseline="cvae_seeing"),
         ]
         labels.append((variant, label))
+    if scratch_here:
+        cells.append(
+            Cell(name="scratch_here", config=target, condition="scratch_here", stratum=target.task)
+        )
+        seeing_conditions = ("cvae_seeing",) * bool(seeing) + tuple(v[0] for v in seeing_variants)
+        comparisons += [Comparison(condition="scratch_here", baseline="scratch")] + [
+            Comparison(condition=c, baseline="scratch_here") for c in seeing_conditions
+        ]
     return Study(
         name=name,
         question=question,

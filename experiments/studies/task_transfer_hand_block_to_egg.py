@@ -53,4 +53,7 @@ STUDY = task_transfer_study(
             ),
         ),
     ),
+    # (a)'s kept runs came from hosts about three times slower than the one the seeing
+    # conditions first trained on: (a) again there, for minutes on one host.
+    scratch_here=True,
 )

@@ -670,6 +670,15 @@ def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap
     names = {c.name for c in egg.comparisons}
     assert {"cvae_seeing_jumpstart vs scratch", "cvae_seeing_jumpstart vs cvae_seeing"} <= names
     assert egg.label("cvae_seeing_jumpstart").startswith("(c''')")
+    # (a) again on the seeing conditions' host: scratch's runs, met by each seeing condition.
+    here = egg.cell("scratch_here")
+    assert here.config == egg.cell("scratch").config and not (here.cvae_from or here.policy_from)
+    assert {
+        "scratch_here vs scratch",
+        "cvae_seeing vs scratch_here",
+        "cvae_seeing_jumpstart vs scratch_here",
+    } <= names
+    assert "cvae vs scratch_here" not in names
     # A variant on a source CVAE that does not exist is refused.
     base = egg.cell("scratch").config
     with pytest.raises(ValueError, match="need seeing"):

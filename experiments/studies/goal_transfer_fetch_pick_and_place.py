@@ -73,7 +73,9 @@ JUMP_START = Variant(
         ("kl_weight_start", 20.0),
         ("kl_weight_start_cycles", 100),
     ),
-    compared_with=("cvae_explore",),
+    # and with (b): at setting 4 and on the standard distribution it is level with or above
+    # the earlier policy without carrying it.
+    compared_with=("cvae_explore", "best_earlier"),
     first_setting_of="cvae_explore",
 )
 
@@ -89,8 +91,10 @@ STUDY = goal_transfer_study(
     # run of (d'') of its own, seeds 0 and 1, had (c'')'s curve and CVAE to the byte).
     variants=(*VARIANTS, JUMP_START),
     # (a)'s kept runs of settings 1 and 2 came mostly from a host twice as fast as the one the
-    # variants train on: (a) again there, for minutes on one host.
-    scratch_here=(1, 2),
+    # variants train on: (a) again there, for minutes on one host, at setting 1. At settings
+    # 2-4 the kept (a) mostly never reaches 0.5, and the variants' later runs came from a third
+    # host, three times faster: there the page bounds the minutes instead.
+    scratch_here=(1,),
     question="pick-and-place's five goal settings one after another: does the earlier policy, "
     "an accumulating CVAE, or both make the next setting faster to learn?",
 )

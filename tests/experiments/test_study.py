@@ -757,7 +757,7 @@ def test_scratch_here_is_scratch_again_at_the_named_settings_and_every_variant_m
 
     goal = studies.get("goal_transfer_fetch_pick_and_place")
     here = [cell for cell in goal.cells if cell.condition == "scratch_here"]
-    assert [cell.name for cell in here] == ["scratch_here/1_far_right", "scratch_here/2_near_left"]
+    assert [cell.name for cell in here] == ["scratch_here/1_far_right"]
     for cell in here:
         scratch = goal.cell(cell.name.replace("scratch_here", "scratch"))
         assert cell.config == scratch.config and cell.stratum == scratch.stratum

@@ -159,6 +159,7 @@ class Study:
                     "declared before it"
                 )
             seen.add(cell.name)
+            self._check_carried_cvaes(cell)
         conditions = {cell.condition for cell in self.cells}
         for comparison in self.comparisons:
             for arm in (comparison.condition, comparison.baseline):
@@ -166,6 +167,32 @@ class Study:
                     raise ValueError(
                         f"study {self.name}: comparison {comparison.name} names {arm!r}, not "
                         f"one of its conditions {sorted(conditions)}"
+                    )
+
+    # The settings that shape a CVAE's networks: a carried CVAE is loaded into the reading
+    # run's networks, so a cell and the cells whose CVAE it reads must agree on them.
+    CVAE_SHAPE = ("hidden_sizes", "latent_dim", "condition_on")
+
+    def _check_carried_cvaes(self, cell: Cell) -> None:
+        """A cell that reads the CVAE of earlier cells has a CVAE of their shape: found when
+        the study is declared, not when the source has trained and the cell loads it."""
+        if not cell.cvae_from or cell.external:
+            return
+        mine = cell.config.agent.cvae
+        for name in cell.cvae_from:
+            source = self.cell(name)
+            theirs = source.config.agent.cvae
+            if not theirs.enabled:
+                raise ValueError(
+                    f"study {self.name}: cell {cell.name} reads the CVAE of {name}, which "
+                    "trains none (its agent.cvae.enabled is off)"
+                )
+            for field in self.CVAE_SHAPE:
+                if getattr(mine, field) != getattr(theirs, field):
+                    raise ValueError(
+                        f"study {self.name}: cell {cell.name} reads the CVAE of {name}, whose "
+                        f"agent.cvae.{field} is {getattr(theirs, field)!r}, but its own is "
+                        f"{getattr(mine, field)!r}: the carried CVAE would not load"
                     )
 
     def cell(self, name: str) -> Cell:

@@ -39,13 +39,14 @@ STUDY = task_transfer_study(
     seeing=("hand_qpos", "hand_qvel", "goal_minus_achieved"),
     # (c''') what transferred across pick-and-place's goal settings, on that prior: it also
     # acts a 0.3 share of the behaviour steps, and is held still for the first 100 cycles (two
-    # of the egg's eight epochs) while alpha falls from 20 to 0.05, on the cheap guided step.
+    # of the egg's eight epochs) while alpha falls from 20 to 0.05, on the cheap guided step
+    # but for its width: the CVAE is the cube source's, 256 x 2.
     seeing_variants=(
         (
             "cvae_seeing_jumpstart",
             "(c''') seeing named parts, explorer, held and followed first, cheap step",
             (
-                *CHEAP,
+                *((name, value) for name, value in CHEAP if name != "hidden_sizes"),
                 ("prior_eps", 0.3),
                 ("hold_cycles", 100),
                 ("kl_weight_start", 20.0),

@@ -660,12 +660,12 @@ def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap
         hold_cycles=0,
         kl_weight_start=None,
         batch_size=None,
-        hidden_sizes=(256, 256),
         kl_samples=8,
         update_every=1,
         train_rows="first",
     )
-    assert undone == seeing.config.agent.cvae
+    # The width is the carried CVAE's (the source's): the cheap step's 128 x 2 would not load.
+    assert undone == seeing.config.agent.cvae and cvae.hidden_sizes == (256, 256)
     assert dataclasses.replace(jump.config, agent=seeing.config.agent) == seeing.config
     names = {c.name for c in egg.comparisons}
     assert {"cvae_seeing_jumpstart vs scratch", "cvae_seeing_jumpstart vs cvae_seeing"} <= names
@@ -862,3 +862,34 @@ def test_pruning_removes_the_hand_offs_nothing_left_reads_and_a_new_reader_retra
     shutil.rmtree(_kept(clone, toy, "cvae/1"))
     steps = {s.key: s for s in study.plan(toy, (0,), clone)}
     assert steps["cvae/0/seed_0"].why == "again: its kept copy lacks a hand-off"
+
+
+def test_a_cell_that_reads_a_cvae_of_another_shape_or_none_is_refused_when_declared():
+    """A carried CVAE loads into the reading run's networks: a width, latent size or
+    condition that differs from its source's, or a source that trains no CVAE, is an error
+    naming both cells when the study is declared, not after the source has trained."""
+    toy = _toy()
+    guided = toy.cell("cvae/0").config
+    cvae = guided.agent.cvae
+
+    def reader(**changes) -> Study:
+        config = dataclasses.replace(
+            guided,
+            agent=dataclasses.replace(guided.agent, cvae=dataclasses.replace(cvae, **changes)),
+        )
+        cell = dataclasses.replace(toy.cell("cvae/1"), config=config)
+        return dataclasses.replace(toy, cells=(*toy.cells[:3], cell))
+
+    assert reader().cell("cvae/1").cvae_from == ("cvae/0",)  # as declared: accepted
+    for field, value in (
+        ("hidden_sizes", (7,)),
+        ("latent_dim", 3),
+        ("condition_on", ("goal_minus_achieved",)),
+    ):
+        with pytest.raises(
+            ValueError, match=f"cvae/1 reads the CVAE of cvae/0, whose agent.cvae.{field}"
+        ):
+            reader(**{field: value})
+    unguided = dataclasses.replace(toy.cell("cvae/1"), cvae_from=("scratch/0",))
+    with pytest.raises(ValueError, match="reads the CVAE of scratch/0, which trains none"):
+        dataclasses.replace(toy, cells=(*toy.cells[:3], unguided))

@@ -18,7 +18,11 @@ with (a): the same runs, whose ratio of minutes is the hosts' ratio of speed).
 
 Where transfer is lost: every source run evaluates its CVAE alone as a policy on its own task
 (`cvae_own.json`) and on the target before anything is trained there (`cvae_target.json`), and
-its policy on the target (`actor_target.json`), where its hand-offs are kept.
+its policy on the target (`actor_target.json`), where its hand-offs are kept. The seeing
+conditions evaluate their CVAE alone on the target after training there (`cvae_own.json`), and
+`scratch_here` its best policy (`actor_own.json`): so their kept copies hold the CVAE and the
+policy that `experiments.prior_likelihood` reads (how likely the carried and the trained CVAE
+find the actions of a policy learnt on the target from nothing).
 """
 
 import dataclasses
@@ -63,6 +67,12 @@ def diagnosis(target_task: str) -> tuple[Evaluation, ...]:
             required=False,
         ),
     )
+
+
+def own(policy: str) -> tuple[Evaluation, ...]:
+    """A target run's evaluation of its CVAE alone (`policy="cvae"`) or its best policy
+    (`"actor"`) on the target, which keeps that hand-off with the run."""
+    return (Evaluation(file=f"{policy}_own.json", episodes=DIAGNOSIS_EPISODES, policy=policy),)
 
 
 def task_transfer_study(
@@ -149,6 +159,7 @@ def task_transfer_study(
                 config=sees(guided),
                 cvae_from=("source_seeing",),
                 condition="cvae_seeing",
+                evaluations=own("cvae"),
                 **arm,
             )
         )
@@ -165,6 +176,7 @@ def task_transfer_study(
                 config=_with_cvae(config, dataclasses.replace(config.agent.cvae, **dict(changes))),
                 cvae_from=("source_seeing",),
                 condition=variant,
+                evaluations=own("cvae"),
                 **arm,
             )
         )
@@ -175,7 +187,13 @@ def task_transfer_study(
         labels.append((variant, label))
     if scratch_here:
         cells.append(
-            Cell(name="scratch_here", config=target, condition="scratch_here", stratum=target.task)
+            Cell(
+                name="scratch_here",
+                config=target,
+                condition="scratch_here",
+                stratum=target.task,
+                evaluations=own("actor"),
+            )
         )
         seeing_conditions = ("cvae_seeing",) * bool(seeing) + tuple(v[0] for v in seeing_variants)
         comparisons += [Comparison(condition="scratch_here", baseline="scratch")] + [

@@ -693,6 +693,24 @@ def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap
         )
 
 
+def test_the_seeing_conditions_and_scratch_here_keep_what_the_likelihood_view_reads():
+    """Where the egg's transfer is lost, in likelihood: the seeing conditions keep their CVAE
+    after the egg (evaluated alone there) and scratch_here its best policy, required (a kept
+    copy without them keeps them from its finished run, else trains again); the other target
+    conditions keep nothing."""
+    from experiments import studies
+
+    egg = studies.get("task_transfer_hand_block_to_egg")
+    files = study.handoffs(egg)
+    assert files["cvae_seeing"] == files["cvae_seeing_jumpstart"] == (study.CVAE,)
+    assert files["scratch_here"] == (study.POLICY,)
+    assert all(not files[name] for name in ("scratch", "cvae", "both", "cvae_fused"))
+    for name, policy in (("cvae_seeing", "cvae"), ("scratch_here", "actor")):
+        (evaluation,) = egg.cell(name).evaluations
+        assert (evaluation.file, evaluation.policy) == (f"{policy}_own.json", policy)
+        assert evaluation.required and not evaluation.task_settings
+
+
 def test_the_cheap_guided_step_differs_from_c_only_in_its_rows_width_samples_and_steps():
     """The cheap arm is (c) of setting 0 with the CVAE's rows, width, KL samples, update rate
     and the choice of its rows (the kept ones) changed, and nothing else."""

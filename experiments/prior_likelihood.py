@@ -1,17 +1,20 @@
-"""Where a goal-transfer study's CVAE transfer is lost, in likelihood: how likely the carried CVAE
-finds the actions a policy trained on the next setting takes there, against the CVAE after it
-has trained there.
+"""Where a study's CVAE transfer is lost, in likelihood: how likely the carried CVAE finds the
+actions a policy trained on the next goal setting or target task takes there, against the CVAE
+after it has trained there.
 
     python -m experiments.prior_likelihood goal_transfer_fetch_reach --conditions cvae cvae_relative
+    python -m experiments.prior_likelihood task_transfer_hand_block_to_egg \
+        --conditions cvae_seeing cvae_seeing_jumpstart --baseline scratch_here
 
-For every seed and chain step k -> k + 1 of each condition, where the study's kept files hold
-them: scratch's policy of setting k + 1 (trained there from nothing, its kept `best.npz`) acts
-`--episodes` evaluation episodes on its own setting, and the IWAE estimate of log p(a | s, g)
-(K = `--likelihood-samples`) of its actions is taken under the condition's CVAE of setting k
-(`carried`: before any training on k + 1) and of setting k + 1 (`trained`: after it). A prior that
-generalises finds the new setting's actions about as likely before training there as after
-(`gap` = trained - carried near 0). Writes `<results>/<study>/prior_likelihood_<baseline>.json`
-and prints a table of medians [range] per condition and step.
+For every seed and every cell of each condition that carries a CVAE (a goal-transfer chain's
+step k -> k + 1, a task transfer's source -> target), where the study's kept files hold them: the
+baseline's policy of that cell's setting or task (trained there from nothing, its kept
+`best.npz`) acts `--episodes` evaluation episodes there, and the IWAE estimate of log p(a | s, g)
+(K = `--likelihood-samples`) of its actions is taken under the CVAE the cell carried (`carried`:
+before any training there) and under the cell's own CVAE (`trained`: after it). A prior that
+generalises finds the new actions about as likely before training there as after (`gap` =
+trained - carried near 0). Writes `<results>/<study>/prior_likelihood_<baseline>.json` and prints
+a table of medians [range] per condition and step.
 """
 
 import dataclasses
@@ -32,11 +35,11 @@ class PriorLikelihoodConfig:
     """Which study's kept chains to score."""
 
     study: tyro.conf.Positional[str]
-    """A goal-transfer study (`python -m experiments.study --list`)."""
+    """A goal- or task-transfer study (`python -m experiments.study --list`)."""
     conditions: tuple[str, ...] = ("cvae", "cvae_relative")
     """Its guided conditions to score."""
     baseline: str = "scratch"
-    """The condition whose policy of setting k + 1 supplies the actions."""
+    """The condition whose policy of the cell's setting or task supplies the actions."""
     episodes: int = 100
     """Evaluation episodes of that policy."""
     likelihood_samples: int = 64
@@ -51,21 +54,32 @@ def score(config: PriorLikelihoodConfig) -> list[dict]:
     """One record per (condition, step, seed) whose three files are kept."""
     study = studies.get(config.study)
     where = Where(results=config.results)
-    strata = list(study.strata)
     cells = {(c.condition, c.stratum): c for c in study.cells}
     records = []
     for condition in config.conditions:
-        if not any(c.condition == condition for c in study.cells):
+        found = [c for c in study.cells if c.condition == condition]
+        if not found:
             raise ValueError(f"study {study.name} has no condition {condition!r}")
-        for k in range(len(strata) - 1):
-            trained_cell = cells[condition, strata[k + 1]]
-            if not trained_cell.cvae_from:
-                raise ValueError(f"condition {condition!r} carries no CVAE")
+        carrying = [c for c in found if c.cvae_from]
+        if not carrying:
+            raise ValueError(f"condition {condition!r} carries no CVAE")
+        for trained_cell in carrying:
+            if len(trained_cell.cvae_from) > 1:
+                raise ValueError(
+                    f"cell {trained_cell.name} fuses the CVAEs of {len(trained_cell.cvae_from)} "
+                    "cells: the likelihood view scores one carried CVAE"
+                )
             # The CVAE it carried (at setting 0 of (d), the run it shares with (c)).
             carried_cell = study.cell(trained_cell.cvae_from[-1])
-            actor_cell = cells[config.baseline, strata[k + 1]]
+            actor_cell = cells.get((config.baseline, trained_cell.stratum))
+            if actor_cell is None:
+                continue
             for seed in study.seeds:
-                folders = [where.kept_dir(study, c, seed) for c in (carried_cell, trained_cell)]
+                source_seed = seed if trained_cell.needs_seed is None else trained_cell.needs_seed
+                folders = [
+                    where.kept_dir(study, carried_cell, source_seed),
+                    where.kept_dir(study, trained_cell, seed),
+                ]
                 actor = where.kept_dir(study, actor_cell, seed)
                 if not (all((f / CVAE).exists() for f in folders) and (actor / POLICY).exists()):
                     continue
@@ -90,7 +104,7 @@ def score(config: PriorLikelihoodConfig) -> list[dict]:
                 records.append(
                     dict(
                         condition=condition,
-                        step=f"{strata[k]} -> {strata[k + 1]}",
+                        step=f"{carried_cell.stratum} -> {trained_cell.stratum}",
                         seed=seed,
                         carried=carried,
                         trained=trained,

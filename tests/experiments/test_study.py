@@ -577,6 +577,37 @@ def test_the_carried_cvae_scores_a_policys_actions_by_their_iwae_likelihood(fini
     assert cvae_log_likelihood(config, kept / study.CVAE, away, 0, samples=64) < tight - 1.0
 
 
+def test_the_likelihood_view_scores_every_cell_that_carries_one_cvae(finished, monkeypatch):
+    """`experiments.prior_likelihood` over a study's cells: cvae/1 carried cvae/0's CVAE, and
+    the baseline's policy of cvae/1's stratum supplies the actions (here from the runs, which
+    hold every checkpoint); a condition that carries none, or a cell fusing several, is refused."""
+    from experiments import prior_likelihood
+
+    toy, where = finished
+    fused = Cell(
+        name="fused/1",
+        config=toy.cell("cvae/1").config,
+        cvae_from=("cvae/0", "cvae/1"),
+        condition="fused",
+        stratum="1",
+    )
+    found = {"toy": toy, "fused": dataclasses.replace(toy, cells=(*toy.cells, fused))}
+    monkeypatch.setattr(prior_likelihood.studies, "get", found.__getitem__)
+    settings = dict(baseline="policy", episodes=2, likelihood_samples=4, results=where.run_root)
+    config = prior_likelihood.PriorLikelihoodConfig(study="toy", conditions=("cvae",), **settings)
+    (record,) = prior_likelihood.score(config)
+    assert (record["condition"], record["step"], record["seed"]) == ("cvae", "0 -> 1", 0)
+    assert np.isfinite(record["carried"]) and np.isfinite(record["trained"])
+    assert record["gap"] == pytest.approx(record["trained"] - record["carried"])
+    # The kept copies lack cvae/1's CVAE and policy/1's policy: nothing to score there.
+    kept = dataclasses.replace(config, results=where.results)
+    assert prior_likelihood.score(kept) == []
+    with pytest.raises(ValueError, match="carries no CVAE"):
+        prior_likelihood.score(dataclasses.replace(config, conditions=("policy",)))
+    with pytest.raises(ValueError, match="fuses the CVAEs of 2 cells"):
+        prior_likelihood.score(dataclasses.replace(config, study="fused", conditions=("fused",)))
+
+
 def test_an_evaluation_on_another_task_acts_there_with_the_runs_own_networks(
     finished, tmp_path, monkeypatch
 ):

@@ -30,11 +30,10 @@ import time
 import tyro
 
 from experiments import cli, grid, io, keep
-from experiments.studies import Cell, Evaluation, Study
+from experiments.studies import CVAE, POLICY, Cell, Evaluation, Study
 
 RUNS, RESULTS = pathlib.Path("runs"), pathlib.Path("experiments/results")
 HANDOFF = keep.HANDOFF
-POLICY, CVAE = "checkpoints/best.npz", "checkpoints/cvae.npz"
 
 
 class HandoffError(io.CheckpointError):
@@ -58,8 +57,9 @@ class Where:
 
 
 def handed_on(study: Study) -> dict[str, set[str]]:
-    """cell name -> its hand-offs that later cells read (its best policy, its CVAE)."""
-    out: dict[str, set[str]] = {cell.name: set() for cell in study.cells}
+    """cell name -> its hand-offs that later cells read (its best policy, its CVAE), and those
+    it keeps for the tools that read kept runs."""
+    out: dict[str, set[str]] = {cell.name: set(cell.keeps) for cell in study.cells}
     for cell in study.cells:
         for name in cell.policy_from:
             out[name].add(POLICY)
@@ -235,6 +235,7 @@ def plan(
             f
             for f in files[cell.name]
             if (waited_on and f in read_later[cell.name])
+            or f in cell.keeps
             or any(e.required and reads(e) == f for e in absent)
         )
         missing = [e.file for e in absent if e.required or handoff_present(kept, (reads(e),))]

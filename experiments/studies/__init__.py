@@ -42,6 +42,10 @@ class Evaluation:
     required: bool = True
 
 
+# The hand-offs a kept run may hold: its best policy and its final CVAE.
+POLICY, CVAE = "checkpoints/best.npz", "checkpoints/cvae.npz"
+
+
 @dataclasses.dataclass(frozen=True, kw_only=True)
 class Cell:
     """One run of a study, for every seed.
@@ -58,6 +62,8 @@ class Cell:
         stratum: the setting it is an arm on (a panel of the report; comparisons pair cells of
             one stratum and seed).
         evaluations: evaluations of its best policy once it has finished.
+        keeps: hand-offs (`POLICY`, `CVAE`) its kept copy holds though no later cell reads
+            them, for the tools that read kept runs (`experiments.prior_likelihood`).
         seeds: the seeds it runs (None: the study's); a source run shared by every seed of
             the cells that need it runs one.
         needs_seed: the seed of the cells it needs (None: its own seed).
@@ -76,10 +82,16 @@ class Cell:
     condition: str = ""
     stratum: str = ""
     evaluations: tuple[Evaluation, ...] = ()
+    keeps: tuple[str, ...] = ()
     seeds: tuple[int, ...] | None = None
     needs_seed: int | None = None
     study: str | None = None
     external: tuple[str, ...] = ()
+
+    def __post_init__(self):
+        unknown = set(self.keeps) - {POLICY, CVAE}
+        if unknown:
+            raise ValueError(f"cell {self.name}: keeps {sorted(unknown)}: not {POLICY} or {CVAE}")
 
     @property
     def needs(self) -> tuple[str, ...]:

@@ -29,7 +29,7 @@ import dataclasses
 
 from agents.cvae.config import CVAEConfig
 from experiments.config import TrainConfig
-from experiments.studies import Cell, Comparison, Evaluation, Study
+from experiments.studies import CVAE, POLICY, Cell, Comparison, Evaluation, Study
 
 DIAGNOSIS_EPISODES = 100
 
@@ -160,6 +160,7 @@ def task_transfer_study(
                 cvae_from=("source_seeing",),
                 condition="cvae_seeing",
                 evaluations=own("cvae"),
+                keeps=(CVAE,),
                 **arm,
             )
         )
@@ -177,6 +178,7 @@ def task_transfer_study(
                 cvae_from=("source_seeing",),
                 condition=variant,
                 evaluations=own("cvae"),
+                keeps=(CVAE,),
                 **arm,
             )
         )
@@ -193,6 +195,7 @@ def task_transfer_study(
                 condition="scratch_here",
                 stratum=target.task,
                 evaluations=own("actor"),
+                keeps=(POLICY,),
             )
         )
         seeing_conditions = ("cvae_seeing",) * bool(seeing) + tuple(v[0] for v in seeing_variants)

@@ -726,9 +726,9 @@ def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap
 
 def test_the_seeing_conditions_and_scratch_here_keep_what_the_likelihood_view_reads():
     """Where the egg's transfer is lost, in likelihood: the seeing conditions keep their CVAE
-    after the egg (evaluated alone there) and scratch_here its best policy, required (a kept
-    copy without them keeps them from its finished run, else trains again); the other target
-    conditions keep nothing."""
+    after the egg (evaluated alone there) and scratch_here its best policy, though no later
+    cell reads them (a kept copy without them keeps them from its finished run, else trains
+    again); the other target conditions keep nothing."""
     from experiments import studies
 
     egg = studies.get("task_transfer_hand_block_to_egg")
@@ -736,6 +736,10 @@ def test_the_seeing_conditions_and_scratch_here_keep_what_the_likelihood_view_re
     assert files["cvae_seeing"] == files["cvae_seeing_jumpstart"] == (study.CVAE,)
     assert files["scratch_here"] == (study.POLICY,)
     assert all(not files[name] for name in ("scratch", "cvae", "both", "cvae_fused"))
+    assert egg.cell("cvae_seeing").keeps == (study.CVAE,)
+    assert egg.cell("scratch_here").keeps == (study.POLICY,)
+    with pytest.raises(ValueError, match="keeps"):
+        dataclasses.replace(egg.cell("scratch_here"), keeps=("checkpoints/latest.npz",))
     for name, policy in (("cvae_seeing", "cvae"), ("scratch_here", "actor")):
         (evaluation,) = egg.cell(name).evaluations
         assert (evaluation.file, evaluation.policy) == (f"{policy}_own.json", policy)

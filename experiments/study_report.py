@@ -191,7 +191,8 @@ def compare(
         if not mine or not base:
             continue
         seeds = sorted(set(mine) & set(base))
-        pairs.append((stratum, seeds, mine, base))
+        if seeds:  # kept seeds of both, but none shared: no pair
+            pairs.append((stratum, seeds, mine, base))
     if not pairs:
         return None
     width = max(len(seeds) for _, seeds, _, _ in pairs)

@@ -397,6 +397,19 @@ def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(tm
     assert study_report.verdict(*row["mean"][1:]) == "no difference"
 
 
+def test_a_comparison_whose_arms_share_no_seed_is_left_out_of_the_report(tmp_path):
+    """Both arms kept, but of other seeds (x of seed 1 only, y of seeds 0 and 2): no pair, so
+    no row, and the page is still written."""
+    synthetic, where = _synthetic(tmp_path, 3, difference=0.2, strata=1)
+    for condition, seeds in (("x", (0, 2)), ("y", (1,))):
+        for seed in seeds:
+            shutil.rmtree(where.kept_dir(synthetic, synthetic.cell(f"{condition}/0"), seed))
+    kept = study_report.collect(synthetic, where)
+    assert study_report.compare(synthetic, synthetic.comparisons[0], kept) is None
+    page = study_report.render(synthetic, where, tmp_path)
+    assert "| x vs y |" not in page
+
+
 def test_a_report_rebuild_is_byte_identical_keeps_the_discussion_and_reuses_its_bootstraps(
     tmp_path, monkeypatch, capsys
 ):

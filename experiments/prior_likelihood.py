@@ -75,9 +75,8 @@ def score(config: PriorLikelihoodConfig) -> list[dict]:
             if actor_cell is None:
                 continue
             for seed in study.seeds:
-                source_seed = seed if trained_cell.needs_seed is None else trained_cell.needs_seed
                 folders = [
-                    where.kept_dir(study, carried_cell, source_seed),
+                    where.kept_dir(study, carried_cell, trained_cell.need_seed(seed)),
                     where.kept_dir(study, trained_cell, seed),
                 ]
                 actor = where.kept_dir(study, actor_cell, seed)

@@ -20,9 +20,9 @@ Where transfer is lost: every source run evaluates its CVAE alone as a policy on
 (`cvae_own.json`) and on the target before anything is trained there (`cvae_target.json`), and
 its policy on the target (`actor_target.json`), where its hand-offs are kept. The seeing
 conditions evaluate their CVAE alone on the target after training there (`cvae_own.json`), and
-`scratch_here` its best policy (`actor_own.json`): so their kept copies hold the CVAE and the
-policy that `experiments.prior_likelihood` reads (how likely the carried and the trained CVAE
-find the actions of a policy learnt on the target from nothing).
+`scratch_here` its best policy (`actor_own.json`); their kept copies keep that CVAE and that
+policy (`Cell.keeps`) for `experiments.prior_likelihood` (how likely the carried and the trained
+CVAE find the actions of a policy learnt on the target from nothing).
 """
 
 import dataclasses
@@ -71,7 +71,7 @@ def diagnosis(target_task: str) -> tuple[Evaluation, ...]:
 
 def own(policy: str) -> tuple[Evaluation, ...]:
     """A target run's evaluation of its CVAE alone (`policy="cvae"`) or its best policy
-    (`"actor"`) on the target, which keeps that hand-off with the run."""
+    (`"actor"`) on the target."""
     return (Evaluation(file=f"{policy}_own.json", episodes=DIAGNOSIS_EPISODES, policy=policy),)
 
 

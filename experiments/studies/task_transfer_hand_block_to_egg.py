@@ -54,7 +54,7 @@ STUDY = task_transfer_study(
             ),
         ),
     ),
-    # (a)'s kept runs came from hosts about three times slower than the one the seeing
-    # conditions first trained on: (a) again there, for minutes on one host.
+    # (a)'s kept runs came from other hosts than the seeing conditions': (a) again beside them,
+    # for minutes on one host.
     scratch_here=True,
 )

@@ -43,6 +43,11 @@ class CVAEConfig:
     normalised exp(weight_temperature x return-to-go) (the dense-reward variant)."""
     time_decay: float = 0.0
     """Weight exp(-time_decay x steps until the goal is reached): favour fast successes."""
+    hindsight_weight: float = 1.0
+    """Weight of the transitions whose goal HER relabelled, against 1 for those of the
+    episode's own goal; 0: the task's own goals only (the actions that met the goals the task
+    set, not those the behaviour happened to reach), as a prior that acts toward the task's
+    goals needs where most hindsight goals are reached by chance."""
     weight_temperature: float = 1.0
     """Temperature of the return-to-go weights of `data=all_weighted`, in units of the
     batch's standard deviation of returns (a row one deviation higher weighs e^T times more)."""
@@ -144,7 +149,7 @@ class CVAEConfig:
         for name in positive:
             if not getattr(self, name) > 0:
                 raise ValueError(f"agent.cvae.{name} must be positive, got {getattr(self, name)}")
-        for name in ("beta", "kl_weight", "time_decay", "policy_std"):
+        for name in ("beta", "kl_weight", "time_decay", "policy_std", "hindsight_weight"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"agent.cvae.{name} must be >= 0, got {getattr(self, name)}")
         if not 0 <= self.prior_eps <= 1:

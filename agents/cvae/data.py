@@ -67,8 +67,20 @@ def return_weights(returns, temperature: float):
     return jax.nn.softmax(temperature * scaled) * returns.shape[0]
 
 
-def transition_weights(config, episodes, episode, step, goal, success_fn, reward_fn, discount):
-    """CVAE weights [B] (mean 1 over the kept transitions), by `config.data`."""
+def transition_weights(
+    config, episodes, episode, step, goal, success_fn, reward_fn, discount, relabelled=None
+):
+    """CVAE weights [B], by `config.data`, those of hindsight goals (`relabelled` [B] bool)
+    times `config.hindsight_weight`."""
+    weights = _data_weights(config, episodes, episode, step, goal, success_fn, reward_fn, discount)
+    if config.hindsight_weight != 1.0:
+        if relabelled is None:
+            raise ValueError("agent.cvae.hindsight_weight needs to know which goals are relabelled")
+        weights = jnp.where(relabelled, config.hindsight_weight * weights, weights)
+    return weights
+
+
+def _data_weights(config, episodes, episode, step, goal, success_fn, reward_fn, discount):
     if config.data in ("reached", "unmet_then_reached"):
         reached, steps_to_goal = reached_later(episodes, episode, step, goal, success_fn)
         if config.data == "unmet_then_reached":

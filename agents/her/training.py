@@ -204,6 +204,7 @@ def train_cycle(parts, sgd_step, target_update, state, replay):
                 goal_spec.success_fn,
                 goal_spec.reward_fn,
                 parts.discount,
+                batch.relabelled[rows],
             )
             if choose:
                 order = jax.random.uniform(jax.random.fold_in(sample_key, 1), weights.shape)

@@ -10,7 +10,9 @@ target; (d) `both`. Tasks of other sizes are carried through their feature map
 the CVAEs of every source fused into one prior (`agent.cvae.fusion`). Named parts (`seeing`)
 add (c″) `cvae_seeing`: (c) with a CVAE that sees only those parts (`agent.cvae.condition_on`),
 learnt by a source run of its own, `source_seeing`; `seeing_variants` add further target
-conditions on that source's CVAE (other guidance of the same prior).
+conditions on that source's CVAE (other guidance of the same prior), and `source_variants`
+further source runs whose seeing CVAE learns otherwise (other data), each evaluated, and kept,
+for what its CVAE does alone on the source and on the target.
 
 Minutes compare only between runs on one kind of host: `scratch_here` trains (a) again, as a
 condition of its own that (c″) and the `seeing_variants` are compared with (and that is compared
@@ -87,6 +89,7 @@ def task_transfer_study(
     also_from: tuple[TrainConfig, ...] = (),
     seeing: tuple[str, ...] = (),
     seeing_variants: tuple[tuple[str, str, tuple[tuple[str, object], ...]], ...] = (),
+    source_variants: tuple[tuple[str, str, tuple[tuple[str, object], ...]], ...] = (),
     scratch_here: bool = False,
 ) -> Study:
     """The source cell(s) and the target's conditions.
@@ -102,10 +105,13 @@ def task_transfer_study(
         seeing_variants: (name, label, `CVAEConfig` changes) of further conditions guided by
             `source_seeing`'s CVAE, each (c″) with those changes, compared with scratch and
             with (c″).
+        source_variants: (name, label, `CVAEConfig` changes) of further source runs, each
+            `source_seeing` with those changes, their CVAE evaluated alone on the source and
+            the target (required) and kept.
         scratch_here: (a) again, for minutes on the host (c″) and its variants train on.
     """
-    if seeing_variants and not seeing:
-        raise ValueError("seeing_variants guide with source_seeing's CVAE: they need seeing")
+    if (seeing_variants or source_variants) and not seeing:
+        raise ValueError("seeing and source variants change source_seeing: they need seeing")
     seeds = None if shared_source_seed is None else (shared_source_seed,)
     common = dict(condition="source", seeds=seeds, evaluations=diagnosis(target.task))
     cells = [Cell(name="source", config=source, stratum=source.task, **common)]
@@ -169,6 +175,23 @@ def task_transfer_study(
             Comparison(condition="cvae_seeing", baseline="cvae"),
         ]
     labels = list(LABELS)
+    for variant, label, changes in source_variants:
+        config = sees(source)
+        required = tuple(
+            dataclasses.replace(e, required=True) if e.policy == "cvae" else e
+            for e in diagnosis(target.task)
+        )
+        cells.append(
+            Cell(
+                name=variant,
+                config=_with_cvae(config, dataclasses.replace(config.agent.cvae, **dict(changes))),
+                stratum=source.task,
+                **{**common, "condition": variant, "evaluations": required},
+                keeps=(CVAE,),
+            )
+        )
+        comparisons.append(Comparison(condition=variant, baseline="source_seeing"))
+        labels.append((variant, label))
     for variant, label, changes in seeing_variants:
         config = sees(guided)
         cells.append(

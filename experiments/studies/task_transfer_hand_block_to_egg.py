@@ -54,6 +54,17 @@ STUDY = task_transfer_study(
             ),
         ),
     ),
+    # The seeing source's CVAE acts 0.01-0.02 alone on its own cube (its policy 0.40-0.44):
+    # its data are nearly all hindsight goals, poses the noisy behaviour happened to reach. A
+    # source whose CVAE learns from the cube's own goals only, the actions that met the goal
+    # the task set: does that prior act?
+    source_variants=(
+        (
+            "source_own_goals",
+            "source, CVAE seeing named parts, own goals only",
+            (("hindsight_weight", 0.0),),
+        ),
+    ),
     # (a)'s kept runs came from other hosts than the seeing conditions': (a) again beside them,
     # for minutes on one host.
     scratch_here=True,

@@ -152,6 +152,21 @@ def test_data_filter_selects_exactly_the_reached_transitions():
     fractions = jax.jit(cvae_data.kept_fractions)(weights, relabelled)
     assert float(fractions["cvae/kept_fraction_original"]) == 1.0  # both original goals kept
     assert float(fractions["cvae/kept_fraction_hindsight"]) == 0.25  # 1 of 4
+    # Hindsight goals weigh `hindsight_weight`: 0 keeps the episodes' own goals alone.
+    for share, expected in (
+        (0.0, [np.exp(-1.0), 1, 0, 0, 0, 0]),
+        (0.5, [np.exp(-1.0), 1, 0, 0, 0.5, 0]),
+    ):
+        own_goals = cvae_data.transition_weights(
+            dataclasses.replace(config, data="reached", hindsight_weight=share),
+            episodes, episode, step, goal, success_fn, reward_fn, 0.98, relabelled,
+        )  # fmt: skip
+        np.testing.assert_allclose(own_goals, expected, rtol=1e-6)
+    with pytest.raises(ValueError, match="relabelled"):
+        cvae_data.transition_weights(
+            dataclasses.replace(config, hindsight_weight=0.0),
+            episodes, episode, step, goal, success_fn, reward_fn, 0.98,
+        )  # fmt: skip
     dense = dataclasses.replace(TOY, data="all_weighted")
     dense = cvae_data.transition_weights(
         dense, episodes, episode, step, goal, success_fn, reward_fn, 0.98
@@ -182,6 +197,10 @@ def test_bad_cvae_configs():
         CVAEConfig(enabled=True, kl_target=1.0).validate()
     with pytest.raises(ValueError, match="cvae.batch_size"):
         CVAEConfig(enabled=True, batch_size=0).validate()
+    with pytest.raises(ValueError, match="hindsight_weight must be >= 0"):
+        CVAEConfig(enabled=True, hindsight_weight=-0.5).validate()
+    with pytest.raises(ValueError, match="hindsight_weight must be >= 0"):
+        CVAEConfig(enabled=True, hindsight_weight=float("nan")).validate()
     with pytest.raises(ValueError, match="kl_min_std"):
         CVAEConfig(enabled=True, kl_min_std=0.0).validate()
     with pytest.raises(ValueError, match="q_filter"):

@@ -439,18 +439,22 @@ def test_the_step_draws_its_cvae_samples_once_and_computes_the_same_loss():
     np.testing.assert_allclose(kl_once, kl_here, rtol=1e-6)
 
 
-def _guided_cycle(**cvae_changes):
+def _guided_cycle(episodes=None, **cvae_changes):
     """One jitted cycle of a tiny learner guided by an 8-row CVAE over a fixed replay.
 
     Returns `(config, state, replay, state after, metrics)`."""
     from agents.cvae.config import CVAEConfig
 
     cvae = CVAEConfig(
-        enabled=True, hidden_sizes=(8,), kl_weight=0.5, kl_samples=4, batch_size=8, **cvae_changes
+        enabled=True,
+        hidden_sizes=(8,),
+        kl_weight=0.5,
+        kl_samples=4,
+        **{"batch_size": 8, **cvae_changes},
     )
     config = dataclasses.replace(TINY, cvae=cvae, n_batches=cvae.update_every)
     learner = make_learner(config, SPEC)
-    episodes = _episodes(np.random.default_rng(4))
+    episodes = _episodes(np.random.default_rng(4)) if episodes is None else episodes
     replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
     state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
     return config, state, replay, *jax.jit(learner.train_cycle)(state, replay)
@@ -495,6 +499,24 @@ def test_the_cvae_weighs_and_trains_on_its_own_rows_and_steps_only(update_every)
     # Hindsight goals are met later: the rows differ, so the shares tell the rows apart.
     assert 0 < kept[:8].mean() and kept[:8].mean() != kept.mean()
     assert float(metrics["cvae/data_fraction"]) == pytest.approx(kept[:8].mean())
+
+
+def test_hindsight_weight_zero_trains_the_cvae_on_the_episodes_own_goals_only():
+    """With `hindsight_weight` 0 the cycle's CVAE keeps no relabelled row, and keeps the
+    original-goal rows the default keeps: its data fraction is theirs."""
+    episodes = _episodes(np.random.default_rng(4))
+    # Two of the four episodes meet their own goal at step 40 (their achieved goal there).
+    desired = episodes.desired_goal.at[:2].set(episodes.achieved_goal[:2, 40:41])
+    episodes = episodes._replace(desired_goal=desired)
+    _, _, _, _, default = _guided_cycle(episodes, batch_size=None)
+    _, _, _, _, own = _guided_cycle(episodes, batch_size=None, hindsight_weight=0.0)
+    assert float(default["cvae/kept_fraction_original"]) > 0
+    assert float(default["cvae/kept_fraction_hindsight"]) > 0
+    assert float(own["cvae/kept_fraction_hindsight"]) == 0.0
+    assert float(own["cvae/kept_fraction_original"]) == float(
+        default["cvae/kept_fraction_original"]
+    )
+    assert float(own["cvae/data_fraction"]) < float(default["cvae/data_fraction"])
 
 
 def test_the_cvae_trains_on_the_kept_rows_of_the_whole_batch_under_train_rows_kept():

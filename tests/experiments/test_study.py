@@ -737,6 +737,26 @@ def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap
         )
 
 
+def test_the_cube_source_on_its_own_goals_is_source_seeing_with_hindsight_weighed_zero():
+    """The egg study's source variant learns the cube exactly as `source_seeing` does (its CVAE
+    guides nothing) but for its CVAE's data, evaluates that CVAE alone on the cube and on the
+    egg (required) and keeps it; it is compared with `source_seeing`."""
+    from experiments import studies
+
+    egg = studies.get("task_transfer_hand_block_to_egg")
+    seeing, own = egg.cell("source_seeing"), egg.cell("source_own_goals")
+    assert own.config.agent.cvae.hindsight_weight == 0.0
+    assert not own.config.agent.cvae.guides
+    undone = dataclasses.replace(own.config.agent.cvae, hindsight_weight=1.0)
+    assert dataclasses.replace(own.config, agent=seeing.config.agent) == seeing.config
+    assert undone == seeing.config.agent.cvae
+    assert own.stratum == "hand_block_rotate_z" and own.keeps == (study.CVAE,)
+    files = {e.file: e for e in own.evaluations}
+    assert files["cvae_own.json"].required and files["cvae_target.json"].required
+    assert not files["actor_target.json"].required
+    assert "source_own_goals vs source_seeing" in {c.name for c in egg.comparisons}
+
+
 def test_the_seeing_conditions_and_scratch_here_keep_what_the_likelihood_view_reads():
     """Where the egg's transfer is lost, in likelihood: the seeing conditions keep their CVAE
     after the egg (evaluated alone there) and scratch_here its best policy, though no later

@@ -175,16 +175,16 @@ def task_transfer_study(
             Comparison(condition="cvae_seeing", baseline="cvae"),
         ]
     labels = list(LABELS)
+    # A source variant's CVAE alone, on the source and the target, is what it is run for.
+    required = tuple(
+        dataclasses.replace(e, required=True) if e.policy == "cvae" else e
+        for e in diagnosis(target.task)
+    )
     for variant, label, changes in source_variants:
-        config = sees(source)
-        required = tuple(
-            dataclasses.replace(e, required=True) if e.policy == "cvae" else e
-            for e in diagnosis(target.task)
-        )
         cells.append(
             Cell(
                 name=variant,
-                config=_with_cvae(config, dataclasses.replace(config.agent.cvae, **dict(changes))),
+                config=_with_cvae_changes(sees(source), changes),
                 stratum=source.task,
                 **{**common, "condition": variant, "evaluations": required},
                 keeps=(CVAE,),
@@ -193,11 +193,10 @@ def task_transfer_study(
         comparisons.append(Comparison(condition=variant, baseline="source_seeing"))
         labels.append((variant, label))
     for variant, label, changes in seeing_variants:
-        config = sees(guided)
         cells.append(
             Cell(
                 name=variant,
-                config=_with_cvae(config, dataclasses.replace(config.agent.cvae, **dict(changes))),
+                config=_with_cvae_changes(sees(guided), changes),
                 cvae_from=("source_seeing",),
                 condition=variant,
                 evaluations=own("cvae"),
@@ -237,3 +236,8 @@ def task_transfer_study(
 
 def _with_cvae(config: TrainConfig, cvae: CVAEConfig) -> TrainConfig:
     return dataclasses.replace(config, agent=dataclasses.replace(config.agent, cvae=cvae))
+
+
+def _with_cvae_changes(config: TrainConfig, changes) -> TrainConfig:
+    """`config` with its CVAE's settings changed by the (name, value) pairs `changes`."""
+    return _with_cvae(config, dataclasses.replace(config.agent.cvae, **dict(changes)))

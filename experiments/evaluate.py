@@ -8,6 +8,7 @@ import json
 import pathlib
 from typing import Literal
 
+import numpy as np
 import tyro
 
 from experiments import (
@@ -15,7 +16,7 @@ from experiments import (
     io,
 )
 from experiments.config import env_kwargs
-from experiments.evaluation import evaluate_policy
+from experiments.evaluation import cvae_against_actor, evaluate_policy
 
 
 @dataclasses.dataclass(frozen=True, kw_only=True)
@@ -38,6 +39,14 @@ class EvaluateConfig:
     policy: Literal["actor", "cvae"] = "actor"
     """Act with the run's actor, or with its CVAE alone (the mean of `agent.cvae.kl_samples`
     actions drawn from p(a | s, g)): how good the prior is as a policy by itself."""
+    action_scale: float = 1.0
+    """Multiply every action the policy takes by this (clipped to the bounds): how much of a
+    shrunk policy the task tolerates (a CVAE whose actions are the actor's times k acts about
+    as the actor at `--action-scale k`)."""
+    against_actor: bool = False
+    """With `--policy cvae`: also compare the CVAE's actions with the actor's on the actor's own
+    evaluation states (`shrink`: least-squares k of a_cvae = k a_actor; the median correlation
+    over action dimensions)."""
 
 
 def main(config: EvaluateConfig) -> dict:
@@ -48,8 +57,15 @@ def main(config: EvaluateConfig) -> dict:
     task = payload["config"].get("task") if isinstance(payload["config"], dict) else None
     if not isinstance(task, str):
         raise io.CheckpointError(f"{checkpoint} names no task in its settings")
+    if config.against_actor and config.policy != "cvae":
+        raise ValueError("--against-actor compares the CVAE with the actor: give --policy cvae")
     success, (agent, state) = evaluate_policy(
-        task, checkpoint, config.episodes, config.seed, policy=config.policy
+        task,
+        checkpoint,
+        config.episodes,
+        config.seed,
+        policy=config.policy,
+        action_scale=config.action_scale,
     )
     result = {
         "checkpoint": str(checkpoint),
@@ -58,6 +74,10 @@ def main(config: EvaluateConfig) -> dict:
         "episodes": config.episodes,
         "success_rate": success,
     }
+    if config.action_scale != 1.0:
+        result["action_scale"] = config.action_scale
+    if config.against_actor:
+        result["against_actor"] = cvae_against_actor(task, checkpoint, config.episodes, config.seed)
     if config.video is not None:
         from agents.learner import policy_params
         from experiments import render
@@ -68,11 +88,14 @@ def main(config: EvaluateConfig) -> dict:
             video_episodes=config.video_episodes,
             seed=config.seed,
         )
-        _, successes = render.record(
-            render_config,
-            agent.policy_fn(policy_params(state), cvae=config.policy == "cvae"),
-            env_kwargs(payload["config"]),
-        )
+        policy = agent.policy_fn(policy_params(state), cvae=config.policy == "cvae")
+        if config.action_scale != 1.0:
+            unscaled, max_u = policy, agent.config.max_u
+
+            def policy(goal_observation):
+                return np.clip(config.action_scale * unscaled(goal_observation), -max_u, max_u)
+
+        _, successes = render.record(render_config, policy, env_kwargs(payload["config"]))
         result["video"], result["video_success"] = str(config.video), successes
     print(json.dumps(result, indent=2))
     return result

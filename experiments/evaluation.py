@@ -2,7 +2,8 @@
 or a kept hand-off holding the policy alone) and runs one batch of evaluation episodes with the
 actor, or with the CVAE alone; `evaluate_cvae` acts with a saved CVAE alone (`cvae.npz`, what a
 later run carries), on any of the task's goal settings; `policy_episodes` gives a saved policy's
-episodes and `cvae_log_likelihood` how likely a saved CVAE finds their actions."""
+episodes, `cvae_log_likelihood` how likely a saved CVAE finds their actions and
+`cvae_against_actor` how a run's CVAE acting alone differs from its actor."""
 
 import dataclasses
 import pathlib
@@ -28,19 +29,67 @@ def evaluate_policy(
     num_threads: int = 0,
     policy: str = "actor",
     task_kwargs: dict | None = None,
+    action_scale: float = 1.0,
 ) -> tuple[float, tuple[Agent, object]]:
     """Final-step success rate of a saved policy over `episodes` episodes, and the policy.
 
     `policy="cvae"` acts with the run's CVAE alone (`Agent.cvae_act`) instead of its actor.
     `task_kwargs` replaces the run's own task settings (e.g. the standard goal distribution
-    for a policy trained on one goal setting).
+    for a policy trained on one goal setting). `action_scale` multiplies every action the
+    policy takes (clipped to the action bounds): how much a task tolerates a shrunk policy.
     """
+    if not (np.isfinite(action_scale) and action_scale > 0):
+        raise ValueError(f"action scale must be a positive number, got {action_scale}")
     env, agent, state = _saved_policy(
         task, checkpoint, episodes, seed, num_threads, policy, task_kwargs
     )
     act = agent.cvae_act if policy == "cvae" else agent.act
+    if action_scale != 1.0:
+        act = _scaled(act, action_scale, agent.config.max_u)
     _, success, _ = collect(env, agent, policy_params(state), jax.random.PRNGKey(seed), False, act)
     return float(np.mean(success, dtype=np.float64)), (agent, state)
+
+
+def _scaled(act, scale: float, max_u: float):
+    """`act` with its actions times `scale`, clipped to [-max_u, max_u]."""
+
+    def scaled(params, observation, goal, key, explore):
+        return np.clip(
+            scale * np.asarray(act(params, observation, goal, key, explore)), -max_u, max_u
+        )
+
+    return scaled
+
+
+def cvae_against_actor(
+    task: str, checkpoint: pathlib.Path, episodes: int, seed: int, num_threads: int = 0
+) -> dict:
+    """How a saved run's CVAE acting alone differs from its actor, on the states of the actor's
+    own evaluation episodes: `shrink`, the least-squares k of `a_cvae = k a_actor` (1: the
+    CVAE acts as the actor; below 1: a shrunk copy), the median over action dimensions of the
+    two actions' correlation, and their root-mean-square sizes and distance."""
+    env, agent, state = _saved_policy(task, checkpoint, episodes, seed, num_threads, "cvae", None)
+    params = policy_params(state)
+    found, _, _ = collect(env, agent, params, jax.random.PRNGKey(seed), False)
+    spec, steps = agent.learner.goal_spec, found.action.shape[1]
+    observation = np.asarray(found.observation)[:, :steps].reshape(-1, spec.observation_dim)
+    goal = np.asarray(found.desired_goal).reshape(-1, spec.goal_dim)
+    actor = np.asarray(found.action, np.float64).reshape(-1, spec.action_dim)
+    key = jax.random.PRNGKey(seed)
+    cvae = np.asarray(agent.cvae_act(params, observation, goal, key), np.float64)
+    correlations = [
+        np.corrcoef(cvae[:, j], actor[:, j])[0, 1]
+        for j in range(spec.action_dim)
+        if actor[:, j].std() > 0 and cvae[:, j].std() > 0
+    ]
+    return {
+        "steps": int(actor.shape[0]),
+        "shrink": float(np.sum(cvae * actor) / max(np.sum(actor**2), 1e-12)),
+        "correlation_median": float(np.median(correlations)) if correlations else None,
+        "rms_actor": float(np.sqrt(np.mean(actor**2))),
+        "rms_cvae": float(np.sqrt(np.mean(cvae**2))),
+        "rms_difference": float(np.sqrt(np.mean((cvae - actor) ** 2))),
+    }
 
 
 def policy_episodes(

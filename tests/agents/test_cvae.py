@@ -308,6 +308,52 @@ def test_the_cvae_alone_acts_as_a_policy(passive_cvae_run):
     assert not np.allclose(action, agent_fns.act(params, observation, goal, key, False))
 
 
+def test_the_cvae_against_its_actor_and_a_scaled_policy(passive_cvae_run):
+    from agents.learner import policy_params
+    from experiments import evaluate
+    from experiments.evaluation import (
+        _scaled,
+        cvae_against_actor,
+        evaluate_policy,
+        policy_episodes,
+    )
+
+    run = passive_cvae_run.run_dir
+    seed = evaluate.EvaluateConfig(path=run).seed
+    latest = run / "checkpoints" / "latest.npz"
+    result = evaluate.main(
+        evaluate.EvaluateConfig(
+            path=run, checkpoint="latest.npz", episodes=2, policy="cvae", against_actor=True
+        )
+    )
+    found = result["against_actor"]
+    # k is the least-squares fit of the CVAE's actions to the actor's on the actor's own states.
+    episodes = policy_episodes("fetch_reach", latest, 2, seed)
+    _, (agent, state) = evaluate_policy("fetch_reach", latest, 1, 0, policy="cvae")
+    observation = np.asarray(episodes.observation)[:, :-1].reshape(-1, 10)
+    goal = np.asarray(episodes.desired_goal).reshape(-1, 3)
+    actor = np.asarray(episodes.action, np.float64).reshape(-1, 4)
+    key = jax.random.PRNGKey(seed)
+    cvae = np.asarray(agent.cvae_act(policy_params(state), observation, goal, key), np.float64)
+    assert found["steps"] == actor.shape[0]
+    np.testing.assert_allclose(found["shrink"], (cvae * actor).sum() / (actor**2).sum(), rtol=1e-4)
+    assert -1 <= found["correlation_median"] <= 1 and found["rms_difference"] > 0
+    assert found == cvae_against_actor("fetch_reach", latest, 2, seed)
+    # A scaled policy acts the actor's actions times the scale, clipped to the bounds.
+    params = policy_params(state)
+    action = np.asarray(agent.act(params, observation, goal, key, False))
+    for scale in (0.4, 3.0):
+        scaled = _scaled(agent.act, scale, 1.0)(params, observation, goal, key, False)
+        np.testing.assert_allclose(scaled, np.clip(scale * action, -1, 1), rtol=1e-6)
+    shrunk = evaluate.main(evaluate.EvaluateConfig(path=run, episodes=2, action_scale=0.4))
+    assert shrunk["action_scale"] == 0.4 and 0 <= shrunk["success_rate"] <= 1
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ValueError, match="action scale must be a positive number"):
+            evaluate.main(evaluate.EvaluateConfig(path=run, episodes=2, action_scale=bad))
+    with pytest.raises(ValueError, match="give --policy cvae"):
+        evaluate.main(evaluate.EvaluateConfig(path=run, episodes=2, against_actor=True))
+
+
 def test_diagnose_reads_the_run_and_a_passive_cvae_pulls_not(passive_cvae_run):
     from experiments import diagnose
 

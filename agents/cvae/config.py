@@ -48,6 +48,13 @@ class CVAEConfig:
     episode's own goal; 0: the task's own goals only (the actions that met the goals the task
     set, not those the behaviour happened to reach), as a prior that acts toward the task's
     goals needs where most hindsight goals are reached by chance."""
+    actions: Literal["behaviour", "actor"] = "behaviour"
+    """Which actions of the kept transitions the CVAE learns: the behaviour's, as stored in the
+    replay (exploration noise and uniform random actions included); or `actor`, the actor's own
+    deterministic action at the same state and goal (before the step's update), so that the
+    prior is the policy distilled into what the CVAE sees (the default policy of KL-regularised
+    RL, Galashov et al. 2019) and not the noisy behaviour, whose random share pulls its mean
+    toward 0: on the hand its actions were the actor's times about 0.4 (docs/results)."""
     weight_temperature: float = 1.0
     """Temperature of the return-to-go weights of `data=all_weighted`, in units of the
     batch's standard deviation of returns (a row one deviation higher weighs e^T times more)."""
@@ -164,6 +171,10 @@ class CVAEConfig:
         ):
             raise ValueError(
                 f"agent.cvae.batch_size must be a positive integer, got {self.batch_size}"
+            )
+        if self.actions not in ("behaviour", "actor"):
+            raise ValueError(
+                f"agent.cvae.actions must be 'behaviour' or 'actor', got {self.actions!r}"
             )
         if self.train_rows not in ("first", "kept"):
             raise ValueError(

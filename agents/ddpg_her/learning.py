@@ -237,7 +237,15 @@ def sgd_step(
         return her_losses.critic_loss(q, target), q
 
     guided = training.guidance_inputs(
-        parts, state, inputs, batch, kl_key, q_filter_values, kl_samples, cvae_rows
+        parts,
+        state,
+        inputs,
+        batch,
+        kl_key,
+        q_filter_values,
+        kl_samples,
+        cvae_rows,
+        lambda rows: networks.actor_apply(state.actor_params, rows),
     )
     condition, alpha, q_filter, samples = (
         guided.condition,

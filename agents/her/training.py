@@ -97,10 +97,19 @@ class Guidance(NamedTuple):
     train_rows: object = None
     train_condition: jax.Array | None = None
     hold: jax.Array | None = None
+    targets: jax.Array | None = None
 
 
 def guidance_inputs(
-    parts, state, inputs, batch, key, q_filter_values, kl_samples=None, train_rows=None
+    parts,
+    state,
+    inputs,
+    batch,
+    key,
+    q_filter_values,
+    kl_samples=None,
+    train_rows=None,
+    actor_action=None,
 ) -> Guidance:
     """The `Guidance` of one SGD step.
 
@@ -113,6 +122,8 @@ def guidance_inputs(
             `key`, and the Q-filter rates their mean: one set of CVAE samples a step.
         train_rows: the indices [B'] of the rows the CVAE trains on (`train_cycle`'s choice
             under `cvae.train_rows kept`); None: the KL's rows.
+        actor_action: `inputs [B', O + G] -> [B', A]`, the actor's deterministic action before
+            the step's update: what the CVAE learns under `cvae.actions actor` (`targets`).
     """
     cvae_config = parts.config.cvae
 
@@ -138,7 +149,12 @@ def guidance_inputs(
             parts, state, inputs[rows], condition, jax.random.fold_in(key, 1), samples
         )
     hold = guidance.holding(parts.config, state)
-    return Guidance(rows, condition, alpha, q_filter, samples, train_rows, train_condition, hold)
+    targets = None
+    if parts.cvae is not None and cvae_config.actions == "actor":
+        targets = jax.lax.stop_gradient(actor_action(inputs[train_rows]))
+    return Guidance(
+        rows, condition, alpha, q_filter, samples, train_rows, train_condition, hold, targets
+    )
 
 
 def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept, train_cvae=True):
@@ -149,8 +165,9 @@ def guidance_step(parts, state, guided: Guidance, batch, weights, key, kl, kept,
     if parts.cvae is not None and train_cvae:
         rows = guided.train_rows
         weights = jnp.ones_like(batch.reward[rows]) if weights is None else weights
+        targets = batch.action[rows] if guided.targets is None else guided.targets
         cvae_state, metrics = parts.cvae.train_step(
-            state.cvae_state, guided.train_condition, batch.action[rows], weights, key
+            state.cvae_state, guided.train_condition, targets, weights, key
         )
         if guided.hold is not None:  # a carried CVAE that does not learn yet: loss measured
             cvae_state = jax.tree.map(

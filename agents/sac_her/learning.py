@@ -247,7 +247,14 @@ def sgd_step(
         return losses.critic_loss(q, target), q
 
     guided = training.guidance_inputs(
-        parts, state, inputs, batch, kl_key, q_filter_values, train_rows=cvae_rows
+        parts,
+        state,
+        inputs,
+        batch,
+        kl_key,
+        q_filter_values,
+        train_rows=cvae_rows,
+        actor_action=lambda rows: mode(parts, state.actor_params, rows),
     )
     condition, alpha, q_filter = guided.condition, guided.alpha, guided.q_filter
     (critic_loss, q), critic_grads = jax.value_and_grad(critic_loss_fn, has_aux=True)(

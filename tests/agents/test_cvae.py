@@ -203,6 +203,8 @@ def test_bad_cvae_configs():
         CVAEConfig(enabled=True, hindsight_weight=float("nan")).validate()
     with pytest.raises(ValueError, match="kl_min_std"):
         CVAEConfig(enabled=True, kl_min_std=0.0).validate()
+    with pytest.raises(ValueError, match="actions must be 'behaviour' or 'actor'"):
+        CVAEConfig(enabled=True, actions="policy").validate()
     with pytest.raises(ValueError, match="q_filter"):
         CVAEConfig(enabled=True, q_filter=True).validate()
     from agents.config import AgentConfig

@@ -439,10 +439,12 @@ def test_the_step_draws_its_cvae_samples_once_and_computes_the_same_loss():
     np.testing.assert_allclose(kl_once, kl_here, rtol=1e-6)
 
 
-def _guided_cycle(episodes=None, **cvae_changes):
-    """One jitted cycle of a tiny learner guided by an 8-row CVAE over a fixed replay.
+def _guided_cycle(episodes=None, agent_changes=(), learner="ddpg", **cvae_changes):
+    """One jitted cycle of a tiny learner (`agent_changes` over its settings) guided by an
+    8-row CVAE over a fixed replay.
 
     Returns `(config, state, replay, state after, metrics)`."""
+    from agents import registry
     from agents.cvae.config import CVAEConfig
 
     cvae = CVAEConfig(
@@ -452,8 +454,10 @@ def _guided_cycle(episodes=None, **cvae_changes):
         kl_samples=4,
         **{"batch_size": 8, **cvae_changes},
     )
-    config = dataclasses.replace(TINY, cvae=cvae, n_batches=cvae.update_every)
-    learner = make_learner(config, SPEC)
+    config = dataclasses.replace(
+        TINY, cvae=cvae, n_batches=cvae.update_every, **dict(agent_changes)
+    )
+    learner = registry.make_learner(learner, config, SPEC)
     episodes = _episodes(np.random.default_rng(4)) if episodes is None else episodes
     replay = replay_lib.add(replay_lib.init_replay(20, 50, 6, 3, 4), episodes)
     state = learner.update_normalizer(learner.init(jax.random.PRNGKey(0)), episodes)
@@ -517,6 +521,39 @@ def test_hindsight_weight_zero_trains_the_cvae_on_the_episodes_own_goals_only():
         default["cvae/kept_fraction_original"]
     )
     assert float(own["cvae/data_fraction"]) < float(default["cvae/data_fraction"])
+
+
+@pytest.mark.parametrize("learner", ["ddpg", "sac"])
+def test_actions_actor_trains_the_cvae_on_the_actors_own_actions(learner):
+    """Under `cvae.actions actor` the CVAE learns the actor's deterministic action at each kept
+    row's state and goal, not the stored behaviour action: its step over a replay of random
+    actions is the default's step over the same replay whose actions are the actor's (no
+    relabelling, so the rows' goals are the episodes' own), and not the default's over the
+    random actions."""
+    from agents import registry
+
+    episodes = _episodes(np.random.default_rng(4))
+    # Two of the four episodes meet their own goal at step 40: their earlier rows are kept.
+    desired = episodes.desired_goal.at[:2].set(episodes.achieved_goal[:2, 40:41])
+    episodes = episodes._replace(desired_goal=desired)
+    plain = {"replay_strategy": "none"}
+    config, state, _, random_after, _ = _guided_cycle(episodes, plain, learner, batch_size=None)
+    actor = registry.make_learner(learner, config, SPEC).evaluation_action(
+        policy_params(state),
+        episodes.observation[:, :-1].reshape(-1, 6),
+        episodes.desired_goal.reshape(-1, 3),
+    )
+    acted = episodes._replace(action=jnp.reshape(actor, episodes.action.shape))
+    *_, acted_after, _ = _guided_cycle(acted, plain, learner, batch_size=None)
+    *_, distilled, metrics = _guided_cycle(
+        episodes, plain, learner, batch_size=None, actions="actor"
+    )
+    assert 0 < float(metrics["cvae/data_fraction"]) < 1
+    _close_trees(distilled.cvae_state.params, acted_after.cvae_state.params)
+    assert not np.allclose(
+        jax.tree.leaves(distilled.cvae_state.params)[0],
+        jax.tree.leaves(random_after.cvae_state.params)[0],
+    )
 
 
 def test_the_cvae_trains_on_the_kept_rows_of_the_whole_batch_under_train_rows_kept():

@@ -88,9 +88,10 @@ def task_transfer_study(
     shared_source_seed: int | None = None,
     also_from: tuple[TrainConfig, ...] = (),
     seeing: tuple[str, ...] = (),
-    seeing_variants: tuple[tuple[str, str, tuple[tuple[str, object], ...]], ...] = (),
+    seeing_variants: tuple[tuple, ...] = (),
     source_variants: tuple[tuple[str, str, tuple[tuple[str, object], ...]], ...] = (),
     scratch_here: bool = False,
+    also_compare: tuple[tuple[str, str], ...] = (),
 ) -> Study:
     """The source cell(s) and the target's conditions.
 
@@ -102,13 +103,15 @@ def task_transfer_study(
             None: a source run per seed.
         also_from: source runs of further tasks whose CVAEs are fused into (c′).
         seeing: the named parts the CVAE of (c″) and of its source run sees (none: no (c″)).
-        seeing_variants: (name, label, `CVAEConfig` changes) of further conditions guided by
-            `source_seeing`'s CVAE, each (c″) with those changes, compared with scratch and
-            with (c″).
+        seeing_variants: (name, label, `CVAEConfig` changes[, source]) of further conditions
+            guided by the CVAE of `source` (default `source_seeing`, or one of
+            `source_variants`), each (c″) with those changes, compared with scratch and with
+            (c″).
         source_variants: (name, label, `CVAEConfig` changes) of further source runs, each
             `source_seeing` with those changes, their CVAE evaluated alone on the source and
             the target (required) and kept.
         scratch_here: (a) again, for minutes on the host (c″) and its variants train on.
+        also_compare: further (condition, baseline) comparisons among the cells above.
     """
     if (seeing_variants or source_variants) and not seeing:
         raise ValueError("seeing and source variants change source_seeing: they need seeing")
@@ -192,12 +195,19 @@ def task_transfer_study(
         )
         comparisons.append(Comparison(condition=variant, baseline="source_seeing"))
         labels.append((variant, label))
-    for variant, label, changes in seeing_variants:
+    sources = ("source_seeing", *(v[0] for v in source_variants))
+    for variant, label, changes, *source_of in seeing_variants:
+        carried = source_of[0] if source_of else "source_seeing"
+        if carried not in sources:
+            raise ValueError(
+                f"seeing variant {variant!r}: unknown source {carried!r}; known: "
+                f"{', '.join(sources)}"
+            )
         cells.append(
             Cell(
                 name=variant,
                 config=_with_cvae_changes(sees(guided), changes),
-                cvae_from=("source_seeing",),
+                cvae_from=(carried,),
                 condition=variant,
                 evaluations=own("cvae"),
                 keeps=(CVAE,),
@@ -224,6 +234,7 @@ def task_transfer_study(
         comparisons += [Comparison(condition="scratch_here", baseline="scratch")] + [
             Comparison(condition=c, baseline="scratch_here") for c in seeing_conditions
         ]
+    comparisons += [Comparison(condition=c, baseline=b) for c, b in also_compare]
     return Study(
         name=name,
         question=question,

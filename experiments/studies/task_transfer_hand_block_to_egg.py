@@ -1,7 +1,8 @@
 """Does what was learnt rotating a cube make rotating an egg faster to learn, carried as the
 cube's policy, its CVAE, both, the cube's and the pen's CVAEs fused, or a CVAE of the cube that
 sees only the hand and the object's pose relative to its target (guiding by the KL alone, or
-also acting and followed first, as pick-and-place's (c''') does)?"""
+also acting and followed first, as pick-and-place's (c''') does; learnt from the behaviour or
+distilled from the actor)?"""
 
 from agents.config import AgentConfig
 from agents.cvae.config import CVAEConfig
@@ -25,8 +26,8 @@ STUDY = task_transfer_study(
     name="task_transfer_hand_block_to_egg",
     question="the hand's cube (rotate z), then the egg: does the cube's policy, its CVAE, both, "
     "the cube's and the pen's CVAEs fused, or a cube CVAE that sees only the hand and the "
-    "object's pose relative to its target (guiding, or also acting and followed first) make "
-    "the egg faster to learn?",
+    "object's pose relative to its target (guiding, or also acting and followed first; learnt "
+    "from the behaviour or distilled from the actor) make the egg faster to learn?",
     source=TrainConfig(task="hand_block_rotate_z", **SOURCE),
     also_from=(TrainConfig(task="hand_pen_rotate", **SOURCE),),
     target=TrainConfig(
@@ -53,7 +54,22 @@ STUDY = task_transfer_study(
                 ("kl_weight_start_cycles", 100),
             ),
         ),
+        # (c''') on the distilled cube CVAE, which goes on learning the egg actor's actions.
+        (
+            "cvae_distilled_jumpstart",
+            "(c''') on the distilled CVAE",
+            (
+                *((name, value) for name, value in CHEAP if name != "hidden_sizes"),
+                ("prior_eps", 0.3),
+                ("hold_cycles", 100),
+                ("kl_weight_start", 20.0),
+                ("kl_weight_start_cycles", 100),
+                ("actions", "actor"),
+            ),
+            "source_distilled",
+        ),
     ),
+    also_compare=(("cvae_distilled_jumpstart", "cvae_seeing_jumpstart"),),
     # The seeing source's CVAE acts 0.01-0.02 alone on its own cube (its policy 0.40-0.44):
     # its data are nearly all hindsight goals, poses the noisy behaviour happened to reach. A
     # source whose CVAE learns from the cube's own goals only, the actions that met the goal
@@ -63,6 +79,15 @@ STUDY = task_transfer_study(
             "source_own_goals",
             "source, CVAE seeing named parts, own goals only",
             (("hindsight_weight", 0.0),),
+        ),
+        # Its actions are the actor's times about 0.5 (`evaluate --policy cvae
+        # --against-actor`), and the actor so shrunk does what the CVAE does: the behaviour's
+        # noise and uniform random share pull the CVAE's mean toward 0. A CVAE that learns the
+        # actor's own actions at the kept states: the policy distilled into what it sees.
+        (
+            "source_distilled",
+            "source, CVAE seeing named parts, learning the actor's actions",
+            (("actions", "actor"),),
         ),
     ),
     # (a)'s kept runs came from other hosts than the seeing conditions': (a) again beside them,

@@ -737,24 +737,61 @@ def test_the_cube_to_egg_jump_start_is_c_seeing_with_the_explorer_hold_and_cheap
         )
 
 
-def test_the_cube_source_on_its_own_goals_is_source_seeing_with_hindsight_weighed_zero():
-    """The egg study's source variant learns the cube exactly as `source_seeing` does (its CVAE
-    guides nothing) but for its CVAE's data, evaluates that CVAE alone on the cube and on the
-    egg (required) and keeps it; it is compared with `source_seeing`."""
+@pytest.mark.parametrize(
+    "variant, change, default",
+    [("source_own_goals", "hindsight_weight", 1.0), ("source_distilled", "actions", "behaviour")],
+)
+def test_the_cube_source_variants_are_source_seeing_but_for_their_cvaes_data(
+    variant, change, default
+):
+    """The egg study's source variants learn the cube exactly as `source_seeing` does (their
+    CVAE guides nothing) but for their CVAE's data (the episodes' own goals alone; the actor's
+    actions), evaluate that CVAE alone on the cube and on the egg (required) and keep it; each
+    is compared with `source_seeing`."""
     from experiments import studies
 
     egg = studies.get("task_transfer_hand_block_to_egg")
-    seeing, own = egg.cell("source_seeing"), egg.cell("source_own_goals")
-    assert own.config.agent.cvae.hindsight_weight == 0.0
+    seeing, own = egg.cell("source_seeing"), egg.cell(variant)
+    assert getattr(own.config.agent.cvae, change) != default
     assert not own.config.agent.cvae.guides
-    undone = dataclasses.replace(own.config.agent.cvae, hindsight_weight=1.0)
+    undone = dataclasses.replace(own.config.agent.cvae, **{change: default})
     assert dataclasses.replace(own.config, agent=seeing.config.agent) == seeing.config
     assert undone == seeing.config.agent.cvae
     assert own.stratum == "hand_block_rotate_z" and own.keeps == (study.CVAE,)
     files = {e.file: e for e in own.evaluations}
     assert files["cvae_own.json"].required and files["cvae_target.json"].required
     assert not files["actor_target.json"].required
-    assert "source_own_goals vs source_seeing" in {c.name for c in egg.comparisons}
+    assert f"{variant} vs source_seeing" in {c.name for c in egg.comparisons}
+
+
+def test_the_distilled_jumpstart_is_the_jumpstart_on_the_distilled_cvae():
+    """(c''') on the distilled cube CVAE carries `source_distilled`'s CVAE, goes on learning
+    the egg actor's actions, is (c''') otherwise, and is compared with (c''') itself; a
+    seeing variant from a source the study does not have is an error naming those it has."""
+    from experiments import studies
+    from experiments.studies import _task_transfer
+
+    egg = studies.get("task_transfer_hand_block_to_egg")
+    jump, distilled = egg.cell("cvae_seeing_jumpstart"), egg.cell("cvae_distilled_jumpstart")
+    assert jump.cvae_from == ("source_seeing",) and distilled.cvae_from == ("source_distilled",)
+    assert distilled.config.agent.cvae.actions == "actor"
+    undone = dataclasses.replace(distilled.config.agent.cvae, actions="behaviour")
+    assert undone == jump.config.agent.cvae
+    names = {c.name for c in egg.comparisons}
+    for baseline in ("scratch", "cvae_seeing", "scratch_here", "cvae_seeing_jumpstart"):
+        assert f"cvae_distilled_jumpstart vs {baseline}" in names
+    source = egg.cell("source").config
+    with pytest.raises(ValueError, match="unknown source 'source_x'; known: source_seeing"):
+        _task_transfer.task_transfer_study(
+            name="x",
+            question="x",
+            source=source,
+            target=egg.cell("scratch").config,
+            guidance=egg.cell("cvae").config.agent.cvae,
+            thresholds=(0.1,),
+            seeing=("hand_qpos",),
+            seeing_variants=(("v", "v", (), "source_x"),),
+        )
 
 
 def test_the_seeing_conditions_and_scratch_here_keep_what_the_likelihood_view_reads():

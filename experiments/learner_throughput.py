@@ -18,7 +18,9 @@ batch; `kl_quarter_narrow` that with the CVAE's two hidden layers as wide as the
 `kl_quarter_narrow_4` that with the moment KL of 4 CVAE samples instead of 8;
 `kl_quarter_narrow_4_every_2` that with the CVAE trained on every second SGD step;
 `kl_quarter_narrow_4_every_2_kept` that with the CVAE's rows the kept ones of the whole batch
-(`--agent.cvae.train-rows kept`: the data filter runs on every row).
+(`--agent.cvae.train-rows kept`: the data filter runs on every row);
+`kl_quarter_narrow_4_every_2_actor` that with the CVAE learning the actor's own actions
+(`--agent.cvae.actions actor`: one more actor pass on the CVAE's rows).
 Every learner's cycles are timed in turn (vanilla's first), and its step time and FLOPs are
 given as ratios to vanilla's of the same process.
 """
@@ -64,6 +66,7 @@ class LearnerThroughputConfig:
             "kl_quarter_narrow_4",
             "kl_quarter_narrow_4_every_2",
             "kl_quarter_narrow_4_every_2_kept",
+            "kl_quarter_narrow_4_every_2_actor",
         ],
         ...,
     ] = ("vanilla",)
@@ -91,6 +94,9 @@ VARIANTS = {
     "kl_quarter_narrow_4_every_2": dict(enabled=True, kl_weight=0.05, kl_samples=4, update_every=2),
     "kl_quarter_narrow_4_every_2_kept": dict(
         enabled=True, kl_weight=0.05, kl_samples=4, update_every=2, train_rows="kept"
+    ),
+    "kl_quarter_narrow_4_every_2_actor": dict(
+        enabled=True, kl_weight=0.05, kl_samples=4, update_every=2, actions="actor"
     ),
 }
 

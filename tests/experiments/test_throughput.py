@@ -72,3 +72,21 @@ def test_the_q_filter_rates_the_kls_own_samples_at_little_cost():
 
     vanilla, kl, filtered = flops_of("vanilla"), flops_of("kl"), flops_of("kl", q_filter=True)
     assert 0 < (filtered - kl) / (kl - vanilla) < 0.2
+
+
+def test_the_cvae_learning_the_actors_actions_adds_one_actor_pass():
+    """`cvae.actions actor` adds the actor's forward pass on the CVAE's rows (its targets) to the
+    cheap guided step: more FLOPs than the step it changes, and a small share of what the CVAE
+    and the KL add."""
+    import dataclasses
+
+    from experiments import learner_throughput
+
+    agent = learner_throughput.LearnerThroughputConfig().agent
+    agent = dataclasses.replace(agent, n_batches=2)
+    flops = {
+        v: learner_throughput.measure(agent, 256, 0, v)["flops_per_step"]
+        for v in ("vanilla", "kl_quarter_narrow_4_every_2", "kl_quarter_narrow_4_every_2_actor")
+    }
+    cheap, actor = flops["kl_quarter_narrow_4_every_2"], flops["kl_quarter_narrow_4_every_2_actor"]
+    assert 0 < (actor - cheap) / (cheap - flops["vanilla"]) < 0.2

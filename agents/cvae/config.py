@@ -54,7 +54,7 @@ class CVAEConfig:
     deterministic action at the same state and goal (before the step's update), so that the
     prior is the policy distilled into what the CVAE sees (the default policy of KL-regularised
     RL, Galashov et al. 2019) and not the noisy behaviour, whose random share pulls its mean
-    toward 0: on the hand its actions were the actor's times about 0.4 (docs/results)."""
+    toward 0: on the hand its actions were the actor's times 0.4-0.5 (docs/results)."""
     weight_temperature: float = 1.0
     """Temperature of the return-to-go weights of `data=all_weighted`, in units of the
     batch's standard deviation of returns (a row one deviation higher weighs e^T times more)."""

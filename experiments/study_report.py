@@ -170,10 +170,15 @@ def improvement(
     return (bootstraps or Bootstraps()).get("improvement", (x, y), seed, compute)
 
 
+# Below this a bound is zero: differences of success rates that are equal in exact arithmetic
+# come out of floating point as 1e-17 or so, which must not read as a difference.
+ZERO = 1e-9
+
+
 def verdict(low: float, high: float, better: str = "higher", worse: str = "lower") -> str:
-    if low > 0:
+    if low > ZERO:
         return better
-    if high < 0:
+    if high < -ZERO:
         return worse
     return "no difference"
 
@@ -230,8 +235,15 @@ def compare(
 
 
 def _signed(values) -> str:
+    """Estimate and interval, to two decimals, or to as many more (up to four) as an interval
+    that excludes zero needs so that its printed bound does not read as zero."""
     estimate, low, high = values
-    return f"{estimate:+.2f} [{low:+.2f}, {high:+.2f}]"
+    # the bound nearest zero of an interval that excludes zero (None where it spans zero)
+    bound = low if low > ZERO else high if high < -ZERO else None
+    digits = 2
+    while bound is not None and digits < 4 and round(bound, digits) == 0:
+        digits += 1
+    return f"{estimate:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
 
 
 def comparisons_table(study: Study, rows: list[dict]) -> str:

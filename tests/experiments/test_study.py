@@ -397,6 +397,20 @@ def test_the_interval_shrinks_as_seeds_are_added_and_finds_a_known_difference(tm
     assert study_report.verdict(*row["mean"][1:]) == "no difference"
 
 
+def test_an_interval_that_excludes_zero_never_prints_a_bound_of_zero_and_float_noise_is_zero():
+    # a tiny but real difference: two decimals would print [+0.00, +0.00] beside "higher"
+    text = study_report._signed((0.0021, 0.0004, 0.0042))
+    assert text == "+0.0021 [+0.0004, +0.0042]"
+    assert study_report.verdict(0.0004, 0.0042) == "higher"
+    assert study_report._signed((-0.013, -0.02, -0.004)) == "-0.013 [-0.020, -0.004]"
+    # spanning zero, or clear of it at two decimals, keeps two
+    assert study_report._signed((0.001, -0.004, 0.003)) == "+0.00 [-0.00, +0.00]"
+    assert study_report._signed((0.09, 0.06, 0.11)) == "+0.09 [+0.06, +0.11]"
+    # equal means whose float difference is 1e-17: no difference, printed as such
+    assert study_report.verdict(6.9e-18, 0.0025) == "no difference"
+    assert study_report._signed((0.0017, 6.9e-18, 0.0025)) == "+0.00 [+0.00, +0.00]"
+
+
 def test_a_comparison_whose_arms_share_no_seed_is_left_out_of_the_report(tmp_path):
     """Both arms kept, but of other seeds (x of seed 1 only, y of seeds 0 and 2): no pair, so
     no row, and the page is still written."""

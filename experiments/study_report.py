@@ -238,11 +238,11 @@ def _signed(values) -> str:
     """Estimate and interval, to two decimals, or to as many more (up to four) as an interval
     that excludes zero needs so that its printed bound does not read as zero."""
     estimate, low, high = values
-    # the bound nearest zero of an interval that excludes zero (None where it spans zero)
-    bound = low if low > ZERO else high if high < -ZERO else None
     digits = 2
-    while bound is not None and digits < 4 and round(bound, digits) == 0:
-        digits += 1
+    if verdict(low, high) != "no difference":
+        nearest = min(abs(low), abs(high))  # the bound nearest zero
+        while digits < 4 and round(nearest, digits) == 0:
+            digits += 1
     return f"{estimate:+.{digits}f} [{low:+.{digits}f}, {high:+.{digits}f}]"
 
 
